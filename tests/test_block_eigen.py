@@ -190,3 +190,46 @@ def test_cad_housing_20mm_matches_arpack(monkeypatch):
     del solve
     res = gf.default_registry().solver("modal")().solve(model, fmax=None, n_modes=40)
     np.testing.assert_allclose(res.frequencies_hz, np.sqrt(ref) / (2 * np.pi), rtol=RTOL)
+
+
+@pytest.mark.skipif("pardiso" not in modal.available_factorisations(), reason="pypardiso not installed")
+def test_single_precision_factor_polished_to_arpack(monkeypatch):
+    """The 60 mm housing (21.9k DOF), 30 modes, on a single-precision PARDISO factor. The Ritz
+    values of the single-precision operator alone are off ARPACK's (double factor) by more than
+    1e-9 (measured 9e-9): the floor of the float32 factor. Polished in double (exact=False) they
+    agree to 1e-10 (measured 1e-12; the issue asks 1e-8). Through the modal solver, ``auto`` takes
+    the single factor under the block solver and keeps it refined for reuse;
+    GEARFRAME_FACTOR_PRECISION=double restores the double one, an unknown value is one line."""
+    from gearframe.linalg import factorise
+
+    monkeypatch.delenv(modal.ENV_EIGENSOLVER, raising=False)
+    monkeypatch.delenv(modal.ENV_PRECISION, raising=False)
+    model = _housing(DATA / "housing_60mm.msh")
+    K, M = model.K, model.M
+    A = K - modal.SHIFT * M
+    ref = _arpack(K, M, factorise(A, "pardiso"), 30)
+    single = factorise(A, "pardiso", precision="single")
+    assert single.precision == "single"
+
+    def err(out):
+        return float(np.max(np.abs(np.sqrt(out.eigenvalues) - np.sqrt(ref)) / np.sqrt(ref)))
+
+    raw = block_eigsh(single.inexact, K, M, n_modes=30, tol=1e-6)  # no polish: the float32 operator's pairs
+    out = block_eigsh(single.inexact, K, M, n_modes=30, exact=False)
+    assert err(raw) > 1e-9
+    assert err(out) < 1e-10
+    assert out.info["polish_steps"] >= 1 and out.residuals.max() < 1e-8
+    np.testing.assert_allclose(out.vectors.T @ (M @ out.vectors), np.eye(30), atol=1e-10)
+    del single
+    solver = gf.default_registry().solver("modal")()
+    monkeypatch.setattr(modal, "BLOCK_MIN_DOFS", K.shape[0])
+    res = solver.solve(model, fmax=None, n_modes=30, factorisation="pardiso")
+    assert res.shifted_solve.precision == "single"
+    np.testing.assert_allclose(res.frequencies_hz, np.sqrt(ref) / (2 * np.pi), rtol=RTOL)
+    b = np.random.default_rng(3).standard_normal(K.shape[0])
+    assert np.linalg.norm(A @ res.shifted_solve(b) - b) < 1e-10 * np.linalg.norm(b)  # refined: exact for reuse
+    monkeypatch.setenv(modal.ENV_PRECISION, "double")
+    assert solver.solve(model, fmax=None, n_modes=5, factorisation="pardiso").shifted_solve.precision == "double"
+    monkeypatch.setenv(modal.ENV_PRECISION, "half")
+    with pytest.raises(gf.SolverError, match="GEARFRAME_FACTOR_PRECISION=half: unknown factor precision"):
+        solver.solve(model, fmax=None, n_modes=5, factorisation="pardiso")

@@ -110,3 +110,41 @@ def test_a_factor_that_cannot_fit_is_refused_before_it_is_made(monkeypatch):
     msg = str(err.value)
     assert "\n" not in msg and "model.factorisation" in msg and "PARDISO factor of the 2,000-DOF" in msg
     assert "Craig–Bampton" in msg
+
+
+@pytest.mark.skipif("pardiso" not in available_factorisations(), reason="pypardiso not installed")
+def test_single_precision_factor_solves_to_double_accuracy(casing_model):
+    """A single-precision PARDISO factor of the 60 mm tet10 housing's K − σM (21.9k DOF): its raw
+    solve (``inexact``) is only about 1e-6 relative, its ``solve`` refined in double is as exact as
+    the double factor's (1e-10, the test above), for one vector and for a block; half the factor's
+    memory estimate of the double one (float32 entries). Other back-ends give a double factor. The
+    paper casing (shells' drilling DOFs, stiff RBE2 couplings: too ill-conditioned for float32) does
+    not refine, and is factorised in double instead, its probe recorded."""
+    from gearframe.linalg import factorise
+
+    from conftest import DATA
+
+    housing = gf.build_model({"materials": {"cast_iron": {"E": 1.1e11, "nu": 0.26, "rho": 7200}},
+                              "components": {"casing": {"type": "casing", "mesh": str(DATA / "housing_60mm.msh"),
+                                                        "units": "mm", "material": "cast_iron",
+                                                        "supports": [{"nodes": "feet"}]}}})
+    A = (housing.K - modal.SHIFT * housing.M).tocsr()
+    B = np.random.default_rng(2).standard_normal((A.shape[0], 5))
+    nb = np.linalg.norm(B, axis=0)
+    double = factorise(A, "pardiso")
+    single = factorise(A, "pardiso", precision="single")
+    assert (double.precision, single.precision, double.inexact) == ("double", "single", None)
+    raw = np.linalg.norm(A @ single.inexact(B) - B, axis=0) / nb
+    assert raw.max() > 1e-9  # the single factor alone is not double-accurate (else nothing is tested)
+    X = single.solve(B)
+    assert (np.linalg.norm(A @ X - B, axis=0) / nb).max() < 1e-10
+    x = single(B[:, 0])
+    assert x.shape == (A.shape[0],) and np.linalg.norm(A @ x - B[:, 0]) < 1e-10 * nb[0]
+    assert single.stats["refinement_solves"] >= 2
+    assert single.stats["memory_estimate_bytes"] < 0.75 * double.stats["memory_estimate_bytes"]
+    np.testing.assert_allclose(X, double.solve(B), rtol=0, atol=1e-9 * np.abs(X).max())
+    assert factorise(A, "superlu", precision="single").precision == "double"
+    with pytest.raises(SolverError, match="unknown factor precision 'half'"):
+        factorise(A, "pardiso", precision="half")
+    paper = factorise(casing_model.K - modal.SHIFT * casing_model.M, "pardiso", precision="single")
+    assert paper.precision == "double" and paper.stats["single_probe"]["residual"] > 1e-12

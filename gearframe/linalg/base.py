@@ -50,14 +50,25 @@ class Factor:
     keep : object, optional
         Whatever must live as long as the factor (the back-end's own objects).
 
+    precision : str
+        ``double`` (every built-in by default), or ``single``: the factor is held in single
+        precision and :meth:`solve` refines each solve in double (iterative refinement) to
+        the double factor's accuracy; ``inexact`` is then the raw single-precision solve.
+    inexact : callable, optional
+        With ``precision="single"``: ``inexact(B)`` → S⁻¹B by the single-precision factor S
+        alone (about 1e-6 relative), for callers that correct its error themselves (the
+        block eigensolver's double-precision Rayleigh–Ritz, :mod:`gearframe.solvers.block_eigen`).
+
     A Factor is also callable, ``factor(b)`` = ``factor.solve(b)``, so it serves where a
     plain solve function did (``ModalResult.shifted_solve``, a LinearOperator's matvec).
     """
 
     def __init__(self, solve: Callable[[np.ndarray], np.ndarray], name: str, n: int, block: bool = True,
-                 release: Callable[[], None] | None = None, keep: Any = None):
+                 release: Callable[[], None] | None = None, keep: Any = None, precision: str = "double",
+                 inexact: Callable[[np.ndarray], np.ndarray] | None = None):
         self._solve, self.name, self.n, self.block = solve, name, int(n), block
         self._release, self.keep = release, keep
+        self.precision, self.inexact = precision, inexact
 
     @property
     def factorisation(self) -> str:
@@ -99,6 +110,9 @@ class LinearSolver(ABC):
         Its name in messages ("SuperLU").
     max_dofs : int or None
         Above this many unknowns it does not scale: :func:`scaling_warning` says so.
+    precisions : tuple of str
+        The factor precisions :meth:`factorise` accepts (``precision=``): ``("double",)``
+        unless the back-end can also hold a single-precision factor (PARDISO).
     """
 
     name: ClassVar[str]
@@ -108,6 +122,7 @@ class LinearSolver(ABC):
     install: ClassVar[str] = ""
     label: ClassVar[str] = ""
     max_dofs: ClassVar[int | None] = None
+    precisions: ClassVar[tuple[str, ...]] = ("double",)
 
     def __init__(self, options: StrictModel | None = None, **kwargs: Any):
         self.options = options if options is not None else self.Options(**kwargs)
@@ -134,6 +149,9 @@ class LinearSolver(ABC):
         symmetric : bool
             True: A is symmetric positive definite (K − σM, K_ii), which every caller in
             gearframe passes; a back-end may refuse False with a :class:`SolverError`.
+
+        A back-end whose ``precisions`` include ``single`` also takes ``precision="single"``
+        (only then is it passed): a :class:`Factor` with ``precision="single"`` and ``inexact``.
 
         Returns
         -------
@@ -186,7 +204,8 @@ def linear_solver(method: str | None = None, registry: "Registry | None" = None)
     return _table(registry)[resolve_factorisation(method, registry)]()
 
 
-def factorise(A, method: str | None = None, symmetric: bool = True, registry: "Registry | None" = None) -> Factor:
+def factorise(A, method: str | None = None, symmetric: bool = True, registry: "Registry | None" = None,
+              precision: str = "double") -> Factor:
     """A :class:`Factor` of the sparse symmetric positive definite matrix ``A``.
 
     Parameters
@@ -200,14 +219,24 @@ def factorise(A, method: str | None = None, symmetric: bool = True, registry: "R
         Passed to :meth:`LinearSolver.factorise`.
     registry : Registry, optional
         Where the back-ends are looked up (default: everything installed).
+    precision : str
+        ``double``, or ``single``: a single-precision factor where the back-end holds one
+        (its ``precisions``; half the memory and about half the factor time), else double.
+        Either way ``factor.solve`` is accurate to double precision.
 
     Returns
     -------
     Factor
-        ``factor.solve(b)`` → A⁻¹b for b (n,) or (n, k); ``factor.name`` names the back-end.
+        ``factor.solve(b)`` → A⁻¹b for b (n,) or (n, k); ``factor.name`` names the back-end,
+        ``factor.precision`` the precision it holds.
     """
+    if precision not in ("double", "single"):
+        raise SolverError(f"unknown factor precision '{precision}' (choose double, single)")
     solver = linear_solver(method, registry)
-    factor = solver.factorise(A, symmetric=symmetric)
+    if precision in solver.precisions and precision != "double":
+        factor = solver.factorise(A, symmetric=symmetric, precision=precision)
+    else:
+        factor = solver.factorise(A, symmetric=symmetric)
     if not isinstance(factor, Factor):
         raise SolverError(f"linear solver '{solver.name}' returned {type(factor).__name__} from factorise(), "
                           "not a gearframe.linalg.Factor")

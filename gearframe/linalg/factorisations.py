@@ -44,11 +44,18 @@ class Cholmod(LinearSolver):
 
 
 class Pardiso(LinearSolver):
-    """MKL PARDISO through pypardiso, real symmetric positive definite (mtype 2): upper triangle."""
+    """MKL PARDISO through pypardiso, real symmetric positive definite (mtype 2): upper triangle.
+
+    ``precision="single"`` holds the factor in single precision (iparm[27] = 1): half the
+    memory and about half the factorisation time (benchmarks/pardiso_memory.py). Its
+    :meth:`Factor.solve` then refines in double, x ← x + S⁻¹(b − A x), to
+    :data:`REFINE_TOL`; ``factor.inexact`` is the single solve alone.
+    """
 
     name, priority, module, label, install = "pardiso", 20, "pypardiso", "PARDISO", "pypardiso"
+    precisions = ("double", "single")
 
-    def factorise(self, A, symmetric: bool = True) -> Factor:
+    def factorise(self, A, symmetric: bool = True, precision: str = "double") -> Factor:
         _spd_only(self.label, symmetric)
         import ctypes  # noqa: PLC0415
 
@@ -61,35 +68,40 @@ class Pardiso(LinearSolver):
         name_mkl_rt()
         from pypardiso import PyPardisoSolver  # noqa: PLC0415 - optional: pip wheels bundle MKL
 
+        single = precision == "single"
+        dtype = np.float32 if single else np.float64
         U = sp.triu(A, format="csr")
         U.sort_indices()
+        values = U.data.astype(np.float32) if single else U.data  # MKL reads a, b and x in the factor's precision
         ps = PyPardisoSolver(mtype=2)
         # where name_mkl_rt found nothing, pypardiso's own search did: not again in this process
         os.environ.setdefault("PYPARDISO_MKL_RT", ps.libmkl._name)
         # iparm (0-based): own settings; the fill-reducing ordering (METIS nested dissection); no
-        # iterative refinement (SPD: exact pivots, and each refinement step costs a residual and a
-        # solve); CSR input; report nnz(L) and the factor's Mflop (iparm[17], iparm[18])
+        # iterative refinement inside PARDISO (SPD: exact pivots; the single factor is refined here,
+        # in double); CSR input; report nnz(L) and the factor's Mflop (iparm[17], iparm[18]); the
+        # factor's precision (iparm[27])
         ps.iparm[0], ps.iparm[1], ps.iparm[7], ps.iparm[12] = 1, PARDISO_ORDERING, 0, 0
         ps.iparm[9] = 13
         ps.iparm[17], ps.iparm[18] = -1, -1
+        ps.iparm[27] = 1 if single else 0
         # pypardiso converts the index arrays on every call and hashes the matrix in solve(): call
         # MKL's pardiso directly, with the 1-based int32 indices made once
         ia, ja = (U.indptr + 1).astype(np.int32), (U.indices + 1).astype(np.int32)
-        i32, f64 = ctypes.POINTER(ctypes.c_int32), ctypes.POINTER(ctypes.c_double)
+        i32, vp = ctypes.POINTER(ctypes.c_int32), ctypes.c_void_p
         n = U.shape[0]
 
         def call(phase, b):
-            b = np.asfortranarray(b, float)
+            b = np.asfortranarray(b, dtype)
             x = np.zeros_like(b)
             err = ctypes.c_int32(0)
             ps._mkl_pardiso(ps.pt.ctypes.data_as(ctypes.POINTER(ps._pt_type[0])), ctypes.byref(ctypes.c_int32(1)),
                             ctypes.byref(ctypes.c_int32(1)), ctypes.byref(ctypes.c_int32(2)),
                             ctypes.byref(ctypes.c_int32(phase)), ctypes.byref(ctypes.c_int32(n)),
-                            U.data.ctypes.data_as(f64), ia.ctypes.data_as(i32), ja.ctypes.data_as(i32),
+                            values.ctypes.data_as(vp), ia.ctypes.data_as(i32), ja.ctypes.data_as(i32),
                             ps.perm.ctypes.data_as(i32),
                             ctypes.byref(ctypes.c_int32(1 if b.ndim == 1 else b.shape[1])),
                             ps.iparm.ctypes.data_as(i32), ctypes.byref(ctypes.c_int32(0)),
-                            b.ctypes.data_as(f64), x.ctypes.data_as(f64), ctypes.byref(err))
+                            b.ctypes.data_as(vp), x.ctypes.data_as(vp), ctypes.byref(err))
             if err.value != 0:
                 raise RuntimeError(f"PARDISO error {err.value} in phase {phase}")
             return x
@@ -99,7 +111,8 @@ class Pardiso(LinearSolver):
         stats = {"analysis_seconds": time.perf_counter() - clock[0], "analysis_cpu_seconds": time.process_time() - clock[1],
                  "ordering": {0: "amd", 2: "metis", 3: "parallel_metis"}.get(int(ps.iparm[1]), str(ps.iparm[1])),
                  "factor_nnz": int(ps.iparm[17]), "factor_mflop": int(ps.iparm[18]),
-                 "memory_estimate_bytes": int(1024 * (int(ps.iparm[15]) + int(ps.iparm[16])))}
+                 "memory_estimate_bytes": int(1024 * (int(ps.iparm[15]) + int(ps.iparm[16]))),
+                 "precision": precision if single else "double"}
         # ... then refuse, in one line and before the machine does, a factor that cannot fit:
         # iparm[14] is the analysis' peak, iparm[15] + iparm[16] the factor's, in KiB
         from .. import guards  # noqa: PLC0415 - only for this back-end's estimate
@@ -114,10 +127,74 @@ class Pardiso(LinearSolver):
         clock = (time.perf_counter(), time.process_time())
         call(22, np.zeros(n))  # ... and the numerical factorisation, once
         stats.update(factor_seconds=time.perf_counter() - clock[0], factor_cpu_seconds=time.process_time() - clock[1])
-        # MKL's factor lives as long as ps and U (kept by the Factor)
-        factor = Factor(lambda b: call(33, b), self.name, n, release=lambda: call(-1, np.zeros(n)), keep=(ps, U))
+        release = lambda: call(-1, np.zeros(n))  # noqa: E731
+        if not single:
+            # MKL's factor lives as long as ps and U (kept by the Factor)
+            factor = Factor(lambda b: call(33, b), self.name, n, release=release, keep=(ps, U))
+        else:
+            inexact = lambda b: _scaled(call, b)  # noqa: E731
+            diag = U.diagonal()
+            stats.update(refinement_solves=0, solves=0)
+            # a matrix too ill-conditioned for single precision (κ·6e-8 near 1: stiff couplings,
+            # shells' drilling DOFs) refines slowly or not at all: probed once, and then factorised
+            # in double instead (stats["single_probe"] says why)
+            probe = np.random.default_rng(0).standard_normal(n)
+            rel = _refined(inexact, U, diag, probe, stats, probe=True)
+            stats["single_probe"] = {"residual": rel, "refinement_solves": stats["refinement_solves"]}
+            if rel > REFINE_TOL or stats["refinement_solves"] > REFINE_PROBE_MAX:
+                release()
+                factor = self.factorise(A, symmetric)
+                factor.stats["single_probe"] = stats["single_probe"]
+                return factor
+            stats.update(refinement_solves=0, solves=0)
+            factor = Factor(lambda b: _refined(inexact, U, diag, b, stats), self.name, n, release=release,
+                            keep=(ps, U, values), precision="single", inexact=inexact)
         factor.stats = stats  # the phases' seconds and PARDISO's own figures (benchmarks/modes_memory.py)
         return factor
+
+
+#: a single-precision factor's solve is refined until ‖b − A x‖ ≤ REFINE_TOL ‖b‖ per column (the double
+#: factor's own residual: 5e-13 at 103k DOF, benchmarks/pardiso_memory.py), or until it stalls
+REFINE_TOL = 1e-12
+#: at most this many refinement steps (each one residual and one single-precision solve)
+REFINE_MAX = 8
+#: a single-precision factor whose probe solve needs more refinement steps than this costs more in
+#: solves than it saves in factor time: double instead (3 on the tet10 housings, benchmarks/pardiso_memory.py)
+REFINE_PROBE_MAX = 4
+
+
+def _norms(B) -> np.ndarray:
+    """Column norms of B (n,) or (n, k), zeros as ones (a zero column stays zero when scaled)."""
+    nb = np.linalg.norm(B, axis=0)
+    return np.where(nb > 0, nb, 1.0)
+
+
+def _scaled(call, B) -> np.ndarray:
+    """S⁻¹B in double from the single-precision factor, each column scaled to norm 1 first
+    (float32 keeps the range of any load)."""
+    B = np.asarray(B, float)
+    nb = _norms(B)
+    return call(33, B / nb).astype(float) * nb
+
+
+def _refined(inexact, U, diag, B, stats: dict, probe: bool = False):
+    """A⁻¹B refined in double: A = U + Uᵀ − diag(U) from its upper triangle U (CSR, double);
+    with ``probe`` the largest relative residual ‖b − A x‖/‖b‖ reached instead."""
+    B = np.asarray(B, float)
+    nb = _norms(B)
+    X = inexact(B)
+    stats["solves"] += 1
+    last = np.inf
+    for _ in range(REFINE_MAX):
+        AX = U @ X + U.T @ X - (diag * X.T).T
+        R = B - AX
+        rel = float((np.linalg.norm(R, axis=0) / nb).max())
+        if rel <= REFINE_TOL or rel > 0.5 * last:  # converged, or stalled at round-off
+            break
+        last = rel
+        X += inexact(R)
+        stats["refinement_solves"] += 1
+    return rel if probe else X
 
 
 class Mumps(LinearSolver):

@@ -16,6 +16,15 @@ ARPACK's do with the same shift). A pair (θ, y) of the projected matrix has con
 its Krylov residual ‖Op x − θx‖_M ≤ tol·θ (ARPACK's test, with the same tol); the returned
 eigenvalues are the Rayleigh quotients of the final M-orthonormal vectors (a last
 Rayleigh–Ritz on K and M), exact to the square of the vectors' error.
+
+On an inexact operator (``exact=False``: a single-precision factor S ≈ K − σM, its solves
+about 1e-5 off) the Krylov–Schur converges to the Ritz pairs of S, whose frequencies are
+near 1e-8 off those of (K, M) (6e-9 on the 149k-DOF housing). The pairs are then polished
+in double: a Rayleigh–Ritz of (K, M) on span[Φ, S⁻¹(KΦ − MΦΛ)], repeated until no λ moves
+by more than :data:`POLISH_TOL`. The correction's own error is S's error times the residual,
+second order, so each step gains the factor's accuracy again (6e-9 → 3e-11 → 1e-11 there):
+an iterative refinement of the eigenpairs instead of one of every solve (which costs three
+solves per solve).
 """
 
 from __future__ import annotations
@@ -27,6 +36,13 @@ import numpy as np
 
 #: default shift [rad²/s²]: a 1 Hz mode's eigenvalue, negative (as gearframe.solvers.modal.SHIFT)
 SHIFT = -((2 * np.pi * 1.0) ** 2)
+#: on an inexact operator the Krylov residual test stops here at the latest: below it the
+#: single-precision operator's own error dominates (the polish does the rest)
+INEXACT_TOL = 1e-6
+#: polishing stops when no eigenvalue moved by more than this, relative to |λ| + |σ| [-]
+POLISH_TOL = 1e-10
+#: at most this many polishing steps
+POLISH_MAX = 4
 
 
 @dataclass
@@ -45,7 +61,9 @@ class BlockEigenResult:
         ‖Op x − θx‖_M / θ of the Ritz pairs at convergence [-] (the convergence test).
     info : dict
         ``solve_calls`` and ``solve_columns`` (factor applications, block calls and right-hand
-        sides), ``restarts``, ``basis`` (largest basis size), ``block`` (block size).
+        sides), ``restarts``, ``basis`` (largest basis size), ``block`` (block size); on an
+        inexact operator ``polish_steps`` and ``polish_change`` (the last step's largest
+        relative move of λ).
     """
 
     eigenvalues: np.ndarray
@@ -98,9 +116,75 @@ def _m_orthonormalise(R, V, MV, M, op, rng, drop: float = 1e-10):
     raise RuntimeError("block eigensolver: could not extend the M-orthonormal basis")
 
 
+def _chunks(k: int, width: int = 16) -> list[slice]:
+    return [slice(j, min(j + width, k)) for j in range(0, k, width)]
+
+
+def _polish(Phi, lam, K, M, solve_block, sigma: float, calls: dict, tol: float = POLISH_TOL,
+            max_steps: int = POLISH_MAX, wanted: int | None = None):
+    """Refine the pairs (λ, Φ) of an inexact operator in place: Rayleigh–Ritz of (K, M) on
+    span[Φ, D], D = S⁻¹R, R = KΦ − MΦΛ, until none of the first ``wanted`` λ (default all; the
+    rest are a buffer) moves by more than ``tol`` (relative to |λ| + |σ|).
+
+    Products by column chunks, rotations in place by row chunks: beside Φ it holds one n × m
+    buffer (R, then D). Returns (λ, Φ, residual norms ‖KΦ − MΦΛ‖₂ of the result, steps, change,
+    the index of the input pair behind each output one).
+    """
+    n, w = Phi.shape
+    cols = _chunks(w)
+    D = np.empty_like(Phi)
+    rnorm = np.empty(w)
+    origin = np.arange(w)
+    change, steps = np.inf, 0
+    rows = max(1, (1 << 24) // max(2 * w, 1))
+    for step in range(max_steps + 1):
+        Kp, Mp = np.empty((2 * w, 2 * w)), np.empty((2 * w, 2 * w))
+        for c in cols:  # Φ's projections and its residuals R (into D)
+            KP, MP = K @ Phi[:, c], M @ Phi[:, c]
+            Kp[:w, c], Mp[:w, c] = Phi.T @ KP, Phi.T @ MP
+            KP -= MP * lam[c]
+            rnorm[c] = np.linalg.norm(KP, axis=0)
+            D[:, c] = KP
+        if change <= tol or step == max_steps:
+            break
+        for c in cols:  # the corrections, by the factor's own blocks
+            t = time.perf_counter()
+            D[:, c] = np.asarray(solve_block(np.asfortranarray(D[:, c])), float).reshape(n, -1)
+            calls["calls"] += 1
+            calls["columns"] += c.stop - c.start
+            calls["seconds"] += time.perf_counter() - t
+        for c in cols:  # D's projections, D scaled to unit M-norm (its columns are tiny)
+            KD, MD = K @ D[:, c], M @ D[:, c]
+            Kp[:w, w + c.start:w + c.stop], Mp[:w, w + c.start:w + c.stop] = Phi.T @ KD, Phi.T @ MD
+            Kp[w:, w + c.start:w + c.stop], Mp[w:, w + c.start:w + c.stop] = D.T @ KD, D.T @ MD
+        d = np.sqrt(np.maximum(np.diag(Mp)[w:], 0.0))
+        scale = np.where(d > 0, 1.0 / np.where(d > 0, d, 1.0), 0.0)
+        S = np.r_[np.ones(w), scale]
+        Kp[:w, :w] = 0.5 * (Kp[:w, :w] + Kp[:w, :w].T)
+        Mp[:w, :w] = 0.5 * (Mp[:w, :w] + Mp[:w, :w].T)
+        Kp[w:, :w], Mp[w:, :w] = Kp[:w, w:].T, Mp[:w, w:].T
+        Kp = S[:, None] * (0.5 * (Kp + Kp.T)) * S
+        Mp = S[:, None] * (0.5 * (Mp + Mp.T)) * S
+        # Rayleigh–Ritz on a basis that may be nearly dependent (a correction inside span Φ):
+        # the M-Gram matrix's weak directions dropped
+        g, U = np.linalg.eigh(Mp)
+        keep = g > 1e-12 * g.max()
+        T = U[:, keep] / np.sqrt(g[keep])
+        mu, Y = np.linalg.eigh(T.T @ Kp @ T)
+        Z = (T @ Y[:, :w]) * S[:, None]
+        nw = w if wanted is None else wanted
+        change = float(np.max(np.abs(mu[:nw] - lam[:nw]) / (np.abs(mu[:nw]) + abs(sigma)), initial=0.0))
+        lam = mu[:w]
+        origin = origin[np.argmax(np.abs(Z[:w]), axis=0)]
+        for i in range(0, n, rows):
+            Phi[i:i + rows] = Phi[i:i + rows] @ Z[:w] + D[i:i + rows] @ Z[w:]
+        steps += 1
+    return lam, Phi, rnorm, steps, change, origin
+
+
 def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | None = None,
                 sigma: float = SHIFT, block: int = 16, tol: float = 1e-10, basis: int | None = None,
-                max_restarts: int = 200, seed: int = 12345, guess: int = 24) -> BlockEigenResult:
+                max_restarts: int = 200, seed: int = 12345, guess: int = 24, exact: bool = True) -> BlockEigenResult:
     """Lowest eigenpairs of K φ = λ M φ by block shift-invert Krylov–Schur.
 
     Parameters
@@ -127,6 +211,10 @@ def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | 
         Seed of the random start block.
     guess : int
         With ``lam_max``: the first guess of the number of modes (grown as they converge).
+    exact : bool
+        False when ``solve_block`` solves with an approximate factor (single precision): the
+        Krylov test stops at :data:`INEXACT_TOL` at the latest, and the pairs are polished in
+        double on (K, M) (the module's docstring).
 
     Returns
     -------
@@ -147,6 +235,8 @@ def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | 
         calls["seconds"] += time.perf_counter() - t
         return out
 
+    if not exact:
+        tol = max(tol, INEXACT_TOL)
     nev = min(n_modes if n_modes is not None else guess, n - 1)
     theta_cut = None if lam_max is None else 1.0 / (lam_max - sigma)
     b = max(1, min(block, n // 4 or 1))
@@ -231,34 +321,47 @@ def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | 
         k = L + keep
     # the wanted vectors in one n × want array (locked columns as they are, active ones rotated by
     # Y), then the basis freed: at 1M DOFs and 100 modes each n × 200 buffer is 1.6 GB
-    sel = top[:want]
-    S = np.zeros((k, want))
+    # on an inexact operator the polish takes a buffer of the next Ritz vectors too (half as many
+    # again): the operator's error mixes each wanted vector with its spectral neighbours, which a
+    # Rayleigh–Ritz resolves only when they are in its basis (60 mm housing, 30 modes: 1.3e-9 after
+    # three steps without, 2e-11 after one with)
+    wp = want if exact else min(len(top), want + max(want // 2, b))
+    sel = top[:wp]
+    S = np.zeros((k, wp))
     lk = sel < L
     S[sel[lk], np.flatnonzero(lk)] = 1.0
     S[L:, ~lk] = Y[:, sel[~lk] - L]
     Phi = Vbuf[:, :k] @ S
     krylov = np.r_[lock_rel, rel][sel]
     del Vbuf, MVbuf, V, MV, Q, MQ, W, R
-    # final Rayleigh–Ritz on K and M: M-orthonormal to round-off, λ the Rayleigh quotients; the
-    # products by column chunks, the rotation in place by row chunks (no n × want temporaries)
-    import scipy.linalg as la  # noqa: PLC0415
-
-    cols = [slice(j, j + 16) for j in range(0, want, 16)]
-    Kp, Mp = np.empty((want, want)), np.empty((want, want))
-    for c in cols:
-        Kp[:, c] = Phi.T @ (K @ Phi[:, c])
-        Mp[:, c] = Phi.T @ (M @ Phi[:, c])
-    lam, Z = la.eigh(0.5 * (Kp + Kp.T), 0.5 * (Mp + Mp.T))
-    rows = max(1, (1 << 24) // max(want, 1))  # 128 MB of rows at a time
-    for i in range(0, n, rows):
-        Phi[i:i + rows] = Phi[i:i + rows] @ Z
-    krylov = krylov[np.argmax(np.abs(Z), axis=0)]
     norm_k = float(abs(K).sum(axis=0).max())
     norm_m = float(abs(M).sum(axis=0).max())
-    r = np.concatenate([np.linalg.norm(K @ Phi[:, c] - (M @ Phi[:, c]) * lam[c], axis=0) for c in cols]) \
-        if want else np.zeros(0)
+    cols = _chunks(want)
+    polish = {}
+    if not exact:  # the Ritz values of the inexact operator, then polished on (K, M)
+        lam0 = sigma + 1.0 / theta_all[sel]  # sel is by θ descending: λ ascending
+        lam, Phi, r, steps, change, origin = _polish(Phi, lam0, K, M, solve_block, sigma, calls, wanted=want)
+        lam, r, krylov = lam[:want], r[:want], krylov[origin[:want]]
+        Phi = np.ascontiguousarray(Phi[:, :want])
+        polish = {"polish_steps": steps, "polish_change": change}
+    else:
+        # final Rayleigh–Ritz on K and M: M-orthonormal to round-off, λ the Rayleigh quotients; the
+        # products by column chunks, the rotation in place by row chunks (no n × want temporaries)
+        import scipy.linalg as la  # noqa: PLC0415
+
+        Kp, Mp = np.empty((want, want)), np.empty((want, want))
+        for c in cols:
+            Kp[:, c] = Phi.T @ (K @ Phi[:, c])
+            Mp[:, c] = Phi.T @ (M @ Phi[:, c])
+        lam, Z = la.eigh(0.5 * (Kp + Kp.T), 0.5 * (Mp + Mp.T))
+        rows = max(1, (1 << 24) // max(want, 1))  # 128 MB of rows at a time
+        for i in range(0, n, rows):
+            Phi[i:i + rows] = Phi[i:i + rows] @ Z
+        krylov = krylov[np.argmax(np.abs(Z), axis=0)]
+        r = np.concatenate([np.linalg.norm(K @ Phi[:, c] - (M @ Phi[:, c]) * lam[c], axis=0) for c in cols]) \
+            if want else np.zeros(0)
     residuals = r / ((norm_k + np.abs(lam) * norm_m) * np.linalg.norm(Phi, axis=0))
     info = {"solve_calls": calls["calls"], "solve_columns": calls["columns"], "restarts": restart,
             "basis": largest, "block": b, "locked": locked,
-            "solve_seconds": calls["seconds"], "seconds": time.perf_counter() - t_start}
+            "solve_seconds": calls["seconds"], "seconds": time.perf_counter() - t_start, **polish}
     return BlockEigenResult(lam, Phi, residuals, krylov, info)

@@ -53,6 +53,26 @@ EIGENSOLVERS = ("auto", "arpack", "block")
 BLOCK_MIN_DOFS = 50_000
 
 
+#: environment variable choosing the precision of the factor under the block eigensolver: ``auto``
+#: (default: single where the back-end holds one, i.e. PARDISO), ``single`` or ``double``
+ENV_PRECISION = "GEARFRAME_FACTOR_PRECISION"
+#: the factor precisions of ENV_PRECISION
+PRECISIONS = ("auto", "double", "single")
+
+
+def resolve_precision(eigensolver: str) -> str:
+    """The factor precision for ``eigensolver`` (``arpack`` or ``block``): ``double`` under ARPACK,
+    whose Lanczos needs an exact operator; under the block solver ``GEARFRAME_FACTOR_PRECISION``,
+    whose ``auto`` (default) is ``single`` (block_eigen polishes the pairs in double). An unknown
+    value is a SolverError naming the variable."""
+    name = os.environ.get(ENV_PRECISION) or "auto"
+    if name not in PRECISIONS:
+        raise SolverError(f"{ENV_PRECISION}={name}: unknown factor precision (choose {', '.join(PRECISIONS)})")
+    if eigensolver != "block":
+        return "double"
+    return "single" if name == "auto" else name
+
+
 #: ``auto``'s block solver must fit its vectors in this share of the memory available after the factor
 #: (as the factor must in guards.FACTOR_SHARE of what is available before it)
 BLOCK_MEMORY_SHARE = 0.85
@@ -115,10 +135,11 @@ class LanczosModalSolver(base.ModalSolver):
         n = K.shape[0]
         auto = (eigensolver or os.environ.get(ENV_EIGENSOLVER) or "auto") == "auto"
         eigensolver = resolve_eigensolver(eigensolver, n)  # before the factor: a wrong name costs nothing
+        precision = resolve_precision(eigensolver)
         try:
             # K − σM in the format the sum gives: each back-end converts it to its own (PARDISO takes
             # the upper triangle in CSR), and a CSC copy first would be one more matrix held (0.9 GB at 1M DOFs)
-            solve = factorise(K - SHIFT * M, method, registry=self.registry)
+            solve = factorise(K - SHIFT * M, method, registry=self.registry, precision=precision)
         except GearframeError:
             raise
         except Exception as exc:  # noqa: BLE001 - SuperLU "exactly singular", CHOLMOD/PARDISO/MUMPS errors
@@ -133,7 +154,11 @@ class LanczosModalSolver(base.ModalSolver):
             from .block_eigen import block_eigsh  # noqa: PLC0415
 
             lam_max = (2 * np.pi * fmax) ** 2 if n_modes is None and fmax is not None else None
-            out = block_eigsh(solve, K, M, n_modes=None if lam_max is not None else k, lam_max=lam_max, sigma=SHIFT)
+            # a single-precision factor: its raw solves, and the pairs polished in double (block_eigen)
+            inexact = getattr(solve, "inexact", None)
+            out = block_eigsh(inexact or solve, K, M, n_modes=None if lam_max is not None else k, lam_max=lam_max,
+                              sigma=SHIFT, exact=inexact is None)
+            solve.eigen_info = out.info  # the solves, restarts and polish steps (benchmarks/modes_memory.py)
             return out.eigenvalues, out.vectors, solve
         # a seeded random start: a symmetric one (all ones) is orthogonal to every
         # antisymmetric mode of a symmetric gearbox, which Lanczos could then miss
