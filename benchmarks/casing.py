@@ -188,20 +188,62 @@ def housing_config(mesh: Path) -> dict:
 
 
 def one_tet10(mesh: Path, method: str, n_modes: int) -> dict:
-    import gearframe as gf  # noqa: PLC0415
-    from gearframe.solvers.modal import resolve_eigensolver  # noqa: PLC0415
+    """One run on the housing: build, then the modal solver's path as ``gearframe modes`` takes it,
+    with each phase's wall and CPU seconds and peak RSS (a thread samples VmRSS every 50 ms)."""
+    import threading  # noqa: PLC0415
 
+    from modes_memory import rss_gib  # noqa: PLC0415 - the one /proc reader
+
+    import gearframe as gf  # noqa: PLC0415
+    import gearframe.solvers.modal as modal  # noqa: PLC0415
+
+    peak = [0.0]
+
+    def sample():
+        while True:
+            peak[0] = max(peak[0], rss_gib())
+            time.sleep(0.05)
+
+    threading.Thread(target=sample, daemon=True).start()
+    phases, mark = [], [time.perf_counter(), time.process_time()]
+
+    def close(name):
+        now = [time.perf_counter(), time.process_time()]
+        phases.append({"phase": name, "seconds": round(now[0] - mark[0], 2), "cpu_seconds": round(now[1] - mark[1], 2),
+                       "peak_gib": round(max(peak[0], rss_gib()), 2)})
+        mark[:] = now
+        peak[0] = rss_gib()
+
+    factor = {}
+    real = modal.factorise
+
+    def factorise(*args, **kwargs):
+        close("modal set-up")
+        out = real(*args, **kwargs)
+        close("factorisation")
+        factor["out"] = out
+        return out
+
+    modal.factorise = factorise
     t0, c0 = time.perf_counter(), time.process_time()
     model = gf.build_model(housing_config(mesh))
+    close("build (mesh read + assembly)")
     t1, c1 = time.perf_counter(), time.process_time()
     result = gf.default_registry().solver("modal")().solve(model, fmax=None, n_modes=n_modes, factorisation=method)
+    close("eigensolver + mode post-processing")
     t2, c2 = time.perf_counter(), time.process_time()
     f = result.frequencies_hz
-    return {"factorisation": method, "eigensolver": resolve_eigensolver(None, model.n_dofs), "dofs": int(model.n_dofs),
+    made = factor.get("out")
+    stats = {k: (round(v, 2) if isinstance(v, float) else v) for k, v in getattr(made, "stats", {}).items()}
+    eigen = {k: (round(v, 2) if isinstance(v, float) else v) for k, v in getattr(made, "eigen_info", {}).items()}
+    return {"factorisation": method, "eigensolver": modal.resolve_eigensolver(None, model.n_dofs),
+            "precision": getattr(made, "precision", "double"), "dofs": int(model.n_dofs),
             "assembly_seconds": round(t1 - t0, 2), "modal_seconds": round(t2 - t1, 2),
             "assembly_cpu_seconds": round(c1 - c0, 2), "modal_cpu_seconds": round(c2 - c1, 2),
             "peak_rss_gib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20, 2),
-            "loadavg": os.getloadavg()[0], "first_hz": [round(float(x), 2) for x in f[:5]], "last_hz": round(float(f[-1]), 2)}
+            "phases": phases, "factor": stats, "eigen": eigen,
+            "loadavg": os.getloadavg()[0], "first_hz": [round(float(x), 2) for x in f[:5]],
+            "last_hz": round(float(f[-1]), 2), "hz": [float(x) for x in f]}
 
 
 def write_ccx_tet10(mesh_path: Path, path: Path, n_modes: int) -> None:
@@ -245,9 +287,10 @@ def tet10_rows(a) -> list[dict]:
     for size in a.tet10:
         mesh = housing_mesh(size, folder)
         row = {"size_mm": size, "runs": []}
-        for method, eig in [(m, e) for m in a.factorisations for e in a.eigensolvers]:
+        for method, eig, prec in [(m, e, p) for m in a.factorisations for e in a.eigensolvers for p in a.precisions]:
             p = subprocess.run([sys.executable, __file__, "--one-tet10", str(mesh), method, str(a.modes)],
-                               capture_output=True, text=True, env={**os.environ, "GEARFRAME_EIGENSOLVER": eig})
+                               capture_output=True, text=True,
+                               env={**os.environ, "GEARFRAME_EIGENSOLVER": eig, "GEARFRAME_FACTOR_PRECISION": prec})
             if p.returncode:
                 row["runs"].append({"factorisation": method, "error": (p.stderr.strip().splitlines() or ["?"])[-1]})
                 continue
@@ -257,6 +300,20 @@ def tet10_rows(a) -> list[dict]:
             # SuperLU is only run on meshes small enough for it (its fill runs away)
             if row["dofs"] > a.superlu_max_dofs and "superlu" in a.factorisations:
                 a.factorisations = [m for m in a.factorisations if m != "superlu"]
+        ok = [r for r in row["runs"] if "error" not in r]
+        if len(ok) > 1:  # each run against the first (today's method when it is listed first), same session
+            ref = ok[0]
+            for r in ok[1:]:
+                f, fr = np.array(r["hz"]), np.array(ref["hz"])
+                r["against_first"] = {
+                    "run": f"{ref['factorisation']} + {ref['eigensolver']} ({ref['precision']})",
+                    "cpu_ratio": round((r["assembly_cpu_seconds"] + r["modal_cpu_seconds"])
+                                       / (ref["assembly_cpu_seconds"] + ref["modal_cpu_seconds"]), 3),
+                    "modal_cpu_ratio": round(r["modal_cpu_seconds"] / ref["modal_cpu_seconds"], 3),
+                    "wall_ratio": round((r["assembly_seconds"] + r["modal_seconds"])
+                                        / (ref["assembly_seconds"] + ref["modal_seconds"]), 3),
+                    "peak_ratio": round(r["peak_rss_gib"] / ref["peak_rss_gib"], 3),
+                    "max_rel_freq_diff": float(np.max(np.abs(f - fr) / fr)) if len(f) == len(fr) else None}
         if shutil.which("ccx") and row.get("dofs", 0) <= a.ccx_max_dofs:
             secs, freqs, err = run_ccx_tet10(mesh, a.modes, a.ccx_timeout)
             if err:
@@ -641,6 +698,8 @@ def main():
     ap.add_argument("--modes", type=int, default=100)
     ap.add_argument("--eigensolvers", nargs="+", default=["auto"], choices=["auto", "arpack", "block"],
                     help="--tet10: each factorisation with each of these (GEARFRAME_EIGENSOLVER)")
+    ap.add_argument("--precisions", nargs="+", default=["auto"], choices=["auto", "double", "single"],
+                    help="--tet10: each run with each of these factor precisions (GEARFRAME_FACTOR_PRECISION)")
     ap.add_argument("--superlu-max-dofs", type=int, default=150_000)
     ap.add_argument("--ccx-timeout", type=float, default=1800.0)
     ap.add_argument("--mesh-dir", help="keep (and reuse) the gmsh meshes here")

@@ -111,12 +111,12 @@ def test_auto_takes_block_from_the_threshold_and_the_names_override(casing_model
     monkeypatch.delenv(modal.ENV_EIGENSOLVER)
     monkeypatch.setattr(modal, "BLOCK_MIN_DOFS", n)
     monkeypatch.setattr(guards, "available_memory", lambda: 8 * n * 1000)
-    monkeypatch.setattr(modal, "BLOCK_MEMORY_SHARE", 0.15)  # 2 × 84 + 20 vectors > 0.15 × 1000
+    monkeypatch.setattr(modal, "BLOCK_MEMORY_SHARE", 0.1)  # 84 + 1.5 × 20 + 16 vectors > 0.1 × 1000
     assert not modal.block_fits(n, 20)
     solver.solve(casing_model, fmax=None, n_modes=20)
     assert used == [1, 1]
-    monkeypatch.setattr(modal, "BLOCK_MEMORY_SHARE", 0.2)
-    assert modal.block_fits(n, 20)  # ≤ 0.2 × 1000
+    monkeypatch.setattr(modal, "BLOCK_MEMORY_SHARE", 0.13)
+    assert modal.block_fits(n, 20)  # ≤ 0.13 × 1000
     monkeypatch.setenv(modal.ENV_EIGENSOLVER, "lanczos")
     with pytest.raises(gf.SolverError, match="GEARFRAME_EIGENSOLVER=lanczos: unknown eigensolver"):
         solver.solve(casing_model, fmax=None, n_modes=20)

@@ -73,14 +73,14 @@ class BlockEigenResult:
     info: dict = field(default_factory=dict)
 
 
-def _project(R, V, MV, passes: int = 2):
-    """R minus its M-projection on span V (V M-orthonormal, MV = M V): classical Gram–Schmidt."""
+def _project(R, V, M, passes: int = 2):
+    """R minus its M-projection on span V (V M-orthonormal): classical Gram–Schmidt."""
     for _ in range(passes if V.shape[1] else 0):
-        R = R - V @ (MV.T @ R)
+        R = R - V @ (V.T @ (M @ R))
     return R
 
 
-def _m_orthonormalise(R, V, MV, M, op, rng, drop: float = 1e-10):
+def _m_orthonormalise(R, V, M, op, rng, drop: float = 1e-10):
     """(Q, MQ): R (already M-orthogonal to V) made M-orthonormal within the block, and M Q.
 
     SVQB (Stathopoulos & Wu 2002) twice: scale the columns, eigen-decompose their M-Gram
@@ -112,7 +112,7 @@ def _m_orthonormalise(R, V, MV, M, op, rng, drop: float = 1e-10):
             bad = np.zeros(R.shape[1], bool)
             bad[np.argsort(np.abs(U[:, weak]).max(axis=1))[::-1][: int(weak.sum())]] = True
         R = R.copy()
-        R[:, bad] = _project(op(rng.standard_normal((R.shape[0], int(bad.sum())))), V, MV)
+        R[:, bad] = _project(op(rng.standard_normal((R.shape[0], int(bad.sum())))), V, M)
     raise RuntimeError("block eigensolver: could not extend the M-orthonormal basis")
 
 
@@ -246,8 +246,9 @@ def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | 
         return int(min(max(m, nev + 2 * b), n))
 
     m = size(nev)
-    # the basis V and M V, preallocated (M V saves a sparse product per reorthogonalisation)
-    Vbuf, MVbuf = np.empty((n, m)), np.empty((n, m))
+    # M V is not kept: M times a block of b columns costs less than holding n × m more (1.6 GB
+    # at 1M DOFs and 100 modes) and rotating it at each restart
+    Vbuf = np.empty((n, m))
     k = 0  # basis size
     H = np.zeros((0, 0))
     E = np.zeros((b, 0))  # Op V − V H = R E
@@ -258,16 +259,15 @@ def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | 
     for restart in range(max_restarts + 1):
         if Vbuf.shape[1] < m:  # more modes below lam_max than guessed: a larger basis
             Vbuf = np.hstack([Vbuf[:, :k], np.empty((n, m - k))])
-            MVbuf = np.hstack([MVbuf[:, :k], np.empty((n, m - k))])
         while k + b <= m:
-            V, MV = Vbuf[:, :k], MVbuf[:, :k]
-            Q, MQ = _m_orthonormalise(R, V, MV, M, op, rng)
-            Vbuf[:, k:k + b], MVbuf[:, k:k + b] = Q, MQ
-            V, MV = Vbuf[:, :k + b], MVbuf[:, :k + b]
+            V = Vbuf[:, :k]
+            Q, MQ = _m_orthonormalise(R, V, M, op, rng)
+            Vbuf[:, k:k + b] = Q
+            V = Vbuf[:, :k + b]
             W = op(Q, MQ)
             h = np.zeros((k + b, b))
             for _ in range(2):  # full reorthogonalisation, twice (Kahan: "twice is enough")
-                c = MV.T @ W
+                c = V.T @ (M @ W)
                 W -= V @ c
                 h += c
             Hn = np.zeros((k + b, k + b))
@@ -312,7 +312,6 @@ def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | 
         rows = max(1, (1 << 24) // max(k, 1))  # in place by row chunks: no n × keep temporary
         for i in range(0, n, rows):
             Vbuf[i:i + rows, L:L + keep] = Vbuf[i:i + rows, L:k] @ Y[:, :keep]
-            MVbuf[i:i + rows, L:L + keep] = MVbuf[i:i + rows, L:k] @ Y[:, :keep]
         H = np.diag(np.r_[np.diag(H)[:L], theta[:keep]])
         E = np.zeros((b, L + keep))
         E[:, L + run:] = C[:, run:keep]
@@ -333,7 +332,7 @@ def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | 
     S[L:, ~lk] = Y[:, sel[~lk] - L]
     Phi = Vbuf[:, :k] @ S
     krylov = np.r_[lock_rel, rel][sel]
-    del Vbuf, MVbuf, V, MV, Q, MQ, W, R
+    del Vbuf, V, Q, MQ, W, R
     norm_k = float(abs(K).sum(axis=0).max())
     norm_m = float(abs(M).sum(axis=0).max())
     cols = _chunks(want)

@@ -79,13 +79,14 @@ BLOCK_MEMORY_SHARE = 0.85
 
 
 def block_fits(n_dofs: int, n_modes: int) -> bool:
-    """True when the block solver's vectors for ``n_modes`` modes (its basis V and M V, block 16, and
-    the n × modes result: 3.9 GB at 970k DOFs and 100 modes) fit in :data:`BLOCK_MEMORY_SHARE` of
-    the memory available now (after the factor); ``auto`` otherwise takes ARPACK, whose basis is half as large."""
+    """True when the block solver's vectors for ``n_modes`` modes (its basis V, block 16, beside the
+    result with the polish's buffer, 1.5 n_modes: 2.7 GB at 970k DOFs and 100 modes) fit in
+    :data:`BLOCK_MEMORY_SHARE` of the memory available now (after the factor); ``auto`` otherwise
+    takes ARPACK, whose basis is smaller."""
     from .. import guards  # noqa: PLC0415
 
     basis = max(2 * n_modes, n_modes + 64)
-    return 8.0 * n_dofs * (2 * basis + n_modes) <= BLOCK_MEMORY_SHARE * guards.available_memory()
+    return 8.0 * n_dofs * (basis + 1.5 * n_modes + 16) <= BLOCK_MEMORY_SHARE * guards.available_memory()
 
 
 def resolve_eigensolver(name: str | None, n_dofs: int) -> str:
