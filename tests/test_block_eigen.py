@@ -61,6 +61,9 @@ def test_repeated_eigenvalue_all_copies_and_closed_form():
     np.testing.assert_allclose(out.eigenvalues, exact, rtol=1e-12)
     assert np.sum(np.isclose(out.eigenvalues, 2.5)) == 12
     np.testing.assert_allclose(out.vectors.T @ (M @ out.vectors), np.eye(30), atol=1e-10)
+    lean = block_eigsh(lu.solve, K, M, n_modes=30, block=16, keep_mv=False)  # M V not held: the same
+    np.testing.assert_allclose(lean.eigenvalues, exact, rtol=1e-12)
+    assert np.sum(np.isclose(lean.eigenvalues, 2.5)) == 12
 
 
 @pytest.fixture(scope="module")
@@ -197,9 +200,9 @@ def test_single_precision_factor_polished_to_arpack(monkeypatch):
     """The 60 mm housing (21.9k DOF), 30 modes, on a single-precision PARDISO factor. The Ritz
     values of the single-precision operator alone are off ARPACK's (double factor) by more than
     1e-9 (measured 9e-9): the floor of the float32 factor. Polished in double (exact=False) they
-    agree to 1e-10 (measured 1e-12; the issue asks 1e-8). Through the modal solver, ``auto`` takes
-    the single factor under the block solver and keeps it refined for reuse;
-    GEARFRAME_FACTOR_PRECISION=double restores the double one, an unknown value is one line."""
+    agree to 1e-10 (measured 1e-12; the issue asks 1e-8). Through the modal solver,
+    GEARFRAME_FACTOR_PRECISION=single takes the single factor under the block solver and keeps it
+    refined for reuse; ``auto`` (default) keeps double while it fits; an unknown value is one line."""
     from gearframe.linalg import factorise
 
     monkeypatch.delenv(modal.ENV_EIGENSOLVER, raising=False)
@@ -223,12 +226,13 @@ def test_single_precision_factor_polished_to_arpack(monkeypatch):
     del single
     solver = gf.default_registry().solver("modal")()
     monkeypatch.setattr(modal, "BLOCK_MIN_DOFS", K.shape[0])
+    monkeypatch.setenv(modal.ENV_PRECISION, "single")
     res = solver.solve(model, fmax=None, n_modes=30, factorisation="pardiso")
     assert res.shifted_solve.precision == "single"
     np.testing.assert_allclose(res.frequencies_hz, np.sqrt(ref) / (2 * np.pi), rtol=RTOL)
     b = np.random.default_rng(3).standard_normal(K.shape[0])
     assert np.linalg.norm(A @ res.shifted_solve(b) - b) < 1e-10 * np.linalg.norm(b)  # refined: exact for reuse
-    monkeypatch.setenv(modal.ENV_PRECISION, "double")
+    monkeypatch.delenv(modal.ENV_PRECISION)
     assert solver.solve(model, fmax=None, n_modes=5, factorisation="pardiso").shifted_solve.precision == "double"
     monkeypatch.setenv(modal.ENV_PRECISION, "half")
     with pytest.raises(gf.SolverError, match="GEARFRAME_FACTOR_PRECISION=half: unknown factor precision"):

@@ -148,3 +148,45 @@ def test_single_precision_factor_solves_to_double_accuracy(casing_model):
         factorise(A, "pardiso", precision="half")
     paper = factorise(casing_model.K - modal.SHIFT * casing_model.M, "pardiso", precision="single")
     assert paper.precision == "double" and paper.stats["single_probe"]["residual"] > 1e-12
+
+
+@pytest.mark.skipif("pardiso" not in available_factorisations(), reason="pypardiso not installed")
+def test_auto_precision_plans_single_where_double_would_not_fit(monkeypatch):
+    """``precision="auto"`` (the modal solver's default): double while its analysis' estimate fits
+    the guard's share of the memory; single (a smaller estimate: float32 entries) when double would
+    not fit but single does, planned before either factor is made; refused in one line when
+    neither fits."""
+    import scipy.sparse as sp
+
+    from gearframe import guards
+    from gearframe.errors import ConfigError
+    from gearframe.linalg import factorise
+
+    m = 24  # a 3D grid Laplacian (24³ unknowns): fill-in enough for the estimates to differ
+    T = sp.diags([-np.ones(m - 1), 2.0 * np.ones(m), -np.ones(m - 1)], [-1, 0, 1])
+    eye = sp.eye(m)
+    A = (sp.kron(sp.kron(T, eye), eye) + sp.kron(sp.kron(eye, T), eye) + sp.kron(sp.kron(eye, eye), T)
+         + 1e-2 * sp.eye(m**3)).tocsr()
+    n = A.shape[0]
+    b = np.random.default_rng(4).standard_normal(n)
+    seen = []
+    real = guards.check_memory
+
+    def spy(n_bytes, *args, **kw):
+        seen.append(n_bytes)
+        return real(n_bytes, *args, **kw)
+
+    monkeypatch.setattr(guards, "check_memory", spy)
+    assert factorise(A, "pardiso", precision="auto").precision == "double"
+    assert factorise(A, "pardiso", precision="single").precision == "single"
+    double_need, single_need = seen
+    assert single_need < double_need  # the factor in float32 (the analysis peak, the same in both, may weigh more)
+    monkeypatch.setattr(guards, "available_memory", lambda: int(0.5 * (double_need + single_need) / guards.FACTOR_SHARE))
+    planned = factorise(A, "pardiso", precision="auto")
+    assert planned.precision == "single" and "single precision" in planned.stats["planned"]
+    assert np.linalg.norm(A @ planned.solve(b) - b) < 1e-10 * np.linalg.norm(b)
+    with pytest.raises(ConfigError, match="PARDISO factor"):
+        factorise(A, "pardiso", precision="double")
+    monkeypatch.setattr(guards, "available_memory", lambda: int(0.5 * single_need / guards.FACTOR_SHARE))
+    with pytest.raises(ConfigError, match="PARDISO factor"):
+        factorise(A, "pardiso", precision="auto")

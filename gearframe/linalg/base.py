@@ -112,7 +112,8 @@ class LinearSolver(ABC):
         Above this many unknowns it does not scale: :func:`scaling_warning` says so.
     precisions : tuple of str
         The factor precisions :meth:`factorise` accepts (``precision=``): ``("double",)``
-        unless the back-end can also hold a single-precision factor (PARDISO).
+        unless the back-end can also hold a single-precision factor (PARDISO: ``double``,
+        ``single`` and ``auto``, single only where double would not fit).
     """
 
     name: ClassVar[str]
@@ -220,9 +221,10 @@ def factorise(A, method: str | None = None, symmetric: bool = True, registry: "R
     registry : Registry, optional
         Where the back-ends are looked up (default: everything installed).
     precision : str
-        ``double``, or ``single``: a single-precision factor where the back-end holds one
-        (its ``precisions``; half the memory and about half the factor time), else double.
-        Either way ``factor.solve`` is accurate to double precision.
+        ``double``; ``single``: a single-precision factor where the back-end holds one (its
+        ``precisions``; about 0.6 of the memory and 0.7 of the factor time), else double;
+        ``auto``: double, or single where the back-end plans it (PARDISO: when the double
+        factor would not fit in memory). Either way ``factor.solve`` is accurate to double precision.
 
     Returns
     -------
@@ -230,8 +232,8 @@ def factorise(A, method: str | None = None, symmetric: bool = True, registry: "R
         ``factor.solve(b)`` → A⁻¹b for b (n,) or (n, k); ``factor.name`` names the back-end,
         ``factor.precision`` the precision it holds.
     """
-    if precision not in ("double", "single"):
-        raise SolverError(f"unknown factor precision '{precision}' (choose double, single)")
+    if precision not in ("double", "single", "auto"):
+        raise SolverError(f"unknown factor precision '{precision}' (choose auto, double, single)")
     solver = linear_solver(method, registry)
     if precision in solver.precisions and precision != "double":
         factor = solver.factorise(A, symmetric=symmetric, precision=precision)

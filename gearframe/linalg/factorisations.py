@@ -46,14 +46,16 @@ class Cholmod(LinearSolver):
 class Pardiso(LinearSolver):
     """MKL PARDISO through pypardiso, real symmetric positive definite (mtype 2): upper triangle.
 
-    ``precision="single"`` holds the factor in single precision (iparm[27] = 1): half the
-    memory and about half the factorisation time (benchmarks/pardiso_memory.py). Its
+    ``precision="single"`` holds the factor in single precision (iparm[27] = 1): 0.63× the
+    memory and 0.7× the factorisation time at 277k DOF (benchmarks/casing_tet10_277k.json). Its
     :meth:`Factor.solve` then refines in double, x ← x + S⁻¹(b − A x), to
-    :data:`REFINE_TOL`; ``factor.inexact`` is the single solve alone.
+    :data:`REFINE_TOL`; ``factor.inexact`` is the single solve alone. ``precision="auto"``:
+    double, or single where the analysis finds that the double factor would not fit in memory
+    (the guard's share) and the single one would: planned before the factor is made.
     """
 
     name, priority, module, label, install = "pardiso", 20, "pypardiso", "PARDISO", "pypardiso"
-    precisions = ("double", "single")
+    precisions = ("double", "single", "auto")
 
     def factorise(self, A, symmetric: bool = True, precision: str = "double") -> Factor:
         _spd_only(self.label, symmetric)
@@ -121,9 +123,14 @@ class Pardiso(LinearSolver):
         try:
             guards.check_memory(need, "model.factorisation", f"the {self.label} factor of the {n:,}-DOF matrix",
                                 share=guards.FACTOR_SHARE, advice=guards.FACTOR_ADVICE)
-        except Exception:
+        except Exception as exc:
             call(-1, np.zeros(n))
-            raise
+            if precision != "auto":
+                raise
+            # planned: the double factor would not fit, a single one (about 0.6 of it) may
+            factor = self.factorise(A, symmetric, precision="single")
+            factor.stats["planned"] = f"single precision: {exc}"
+            return factor
         clock = (time.perf_counter(), time.process_time())
         call(22, np.zeros(n))  # ... and the numerical factorisation, once
         stats.update(factor_seconds=time.perf_counter() - clock[0], factor_cpu_seconds=time.process_time() - clock[1])

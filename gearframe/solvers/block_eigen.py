@@ -73,14 +73,19 @@ class BlockEigenResult:
     info: dict = field(default_factory=dict)
 
 
-def _project(R, V, M, passes: int = 2):
-    """R minus its M-projection on span V (V M-orthonormal): classical Gram–Schmidt."""
+def _mdot(V, MV, M, W):
+    """(M V)ᵀ W: from the kept M V, else as Vᵀ (M W) (one sparse product of W's few columns)."""
+    return MV.T @ W if MV is not None else V.T @ (M @ W)
+
+
+def _project(R, V, MV, M, passes: int = 2):
+    """R minus its M-projection on span V (V M-orthonormal; MV = M V or None): classical Gram–Schmidt."""
     for _ in range(passes if V.shape[1] else 0):
-        R = R - V @ (V.T @ (M @ R))
+        R = R - V @ _mdot(V, MV, M, R)
     return R
 
 
-def _m_orthonormalise(R, V, M, op, rng, drop: float = 1e-10):
+def _m_orthonormalise(R, V, MV, M, op, rng, drop: float = 1e-10):
     """(Q, MQ): R (already M-orthogonal to V) made M-orthonormal within the block, and M Q.
 
     SVQB (Stathopoulos & Wu 2002) twice: scale the columns, eigen-decompose their M-Gram
@@ -112,7 +117,7 @@ def _m_orthonormalise(R, V, M, op, rng, drop: float = 1e-10):
             bad = np.zeros(R.shape[1], bool)
             bad[np.argsort(np.abs(U[:, weak]).max(axis=1))[::-1][: int(weak.sum())]] = True
         R = R.copy()
-        R[:, bad] = _project(op(rng.standard_normal((R.shape[0], int(bad.sum())))), V, M)
+        R[:, bad] = _project(op(rng.standard_normal((R.shape[0], int(bad.sum())))), V, MV, M)
     raise RuntimeError("block eigensolver: could not extend the M-orthonormal basis")
 
 
@@ -184,7 +189,8 @@ def _polish(Phi, lam, K, M, solve_block, sigma: float, calls: dict, tol: float =
 
 def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | None = None,
                 sigma: float = SHIFT, block: int = 16, tol: float = 1e-10, basis: int | None = None,
-                max_restarts: int = 200, seed: int = 12345, guess: int = 24, exact: bool = True) -> BlockEigenResult:
+                max_restarts: int = 200, seed: int = 12345, guess: int = 24, exact: bool = True,
+                keep_mv: bool = True) -> BlockEigenResult:
     """Lowest eigenpairs of K φ = λ M φ by block shift-invert Krylov–Schur.
 
     Parameters
@@ -215,6 +221,8 @@ def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | 
         False when ``solve_block`` solves with an approximate factor (single precision): the
         Krylov test stops at :data:`INEXACT_TOL` at the latest, and the pairs are polished in
         double on (K, M) (the module's docstring).
+    keep_mv : bool
+        Keep M V beside V (faster; False: n × basis less memory, for the modal solver's memory plan).
 
     Returns
     -------
@@ -246,9 +254,10 @@ def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | 
         return int(min(max(m, nev + 2 * b), n))
 
     m = size(nev)
-    # M V is not kept: M times a block of b columns costs less than holding n × m more (1.6 GB
-    # at 1M DOFs and 100 modes) and rotating it at each restart
+    # the basis V and, with keep_mv, M V (a sparse product per reorthogonalisation saved: 8 % of
+    # the CPU at 149k DOF); without it n × m less memory (1.6 GB at 1M DOFs and 100 modes)
     Vbuf = np.empty((n, m))
+    MVbuf = np.empty((n, m)) if keep_mv else None
     k = 0  # basis size
     H = np.zeros((0, 0))
     E = np.zeros((b, 0))  # Op V − V H = R E
@@ -259,15 +268,20 @@ def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | 
     for restart in range(max_restarts + 1):
         if Vbuf.shape[1] < m:  # more modes below lam_max than guessed: a larger basis
             Vbuf = np.hstack([Vbuf[:, :k], np.empty((n, m - k))])
+            if MVbuf is not None:
+                MVbuf = np.hstack([MVbuf[:, :k], np.empty((n, m - k))])
         while k + b <= m:
-            V = Vbuf[:, :k]
-            Q, MQ = _m_orthonormalise(R, V, M, op, rng)
+            V, MV = Vbuf[:, :k], None if MVbuf is None else MVbuf[:, :k]
+            Q, MQ = _m_orthonormalise(R, V, MV, M, op, rng)
             Vbuf[:, k:k + b] = Q
             V = Vbuf[:, :k + b]
+            if MVbuf is not None:
+                MVbuf[:, k:k + b] = MQ
+                MV = MVbuf[:, :k + b]
             W = op(Q, MQ)
             h = np.zeros((k + b, b))
             for _ in range(2):  # full reorthogonalisation, twice (Kahan: "twice is enough")
-                c = V.T @ (M @ W)
+                c = _mdot(V, MV, M, W)
                 W -= V @ c
                 h += c
             Hn = np.zeros((k + b, k + b))
@@ -312,6 +326,8 @@ def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | 
         rows = max(1, (1 << 24) // max(k, 1))  # in place by row chunks: no n × keep temporary
         for i in range(0, n, rows):
             Vbuf[i:i + rows, L:L + keep] = Vbuf[i:i + rows, L:k] @ Y[:, :keep]
+            if MVbuf is not None:
+                MVbuf[i:i + rows, L:L + keep] = MVbuf[i:i + rows, L:k] @ Y[:, :keep]
         H = np.diag(np.r_[np.diag(H)[:L], theta[:keep]])
         E = np.zeros((b, L + keep))
         E[:, L + run:] = C[:, run:keep]
@@ -332,7 +348,7 @@ def block_eigsh(solve_block, K, M, n_modes: int | None = None, lam_max: float | 
     S[L:, ~lk] = Y[:, sel[~lk] - L]
     Phi = Vbuf[:, :k] @ S
     krylov = np.r_[lock_rel, rel][sel]
-    del Vbuf, V, Q, MQ, W, R
+    del Vbuf, MVbuf, V, MV, Q, MQ, W, R
     norm_k = float(abs(K).sum(axis=0).max())
     norm_m = float(abs(M).sum(axis=0).max())
     cols = _chunks(want)

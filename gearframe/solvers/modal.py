@@ -53,24 +53,23 @@ EIGENSOLVERS = ("auto", "arpack", "block")
 BLOCK_MIN_DOFS = 50_000
 
 
-#: environment variable choosing the precision of the factor under the block eigensolver: ``auto``
-#: (default: single where the back-end holds one, i.e. PARDISO), ``single`` or ``double``
+#: environment variable choosing the precision of the factor of K − σM: ``auto`` (default: double,
+#: or single where the back-end finds that double would not fit in memory, PARDISO), ``single`` or ``double``
 ENV_PRECISION = "GEARFRAME_FACTOR_PRECISION"
 #: the factor precisions of ENV_PRECISION
 PRECISIONS = ("auto", "double", "single")
 
 
-def resolve_precision(eigensolver: str) -> str:
-    """The factor precision for ``eigensolver`` (``arpack`` or ``block``): ``double`` under ARPACK,
-    whose Lanczos needs an exact operator; under the block solver ``GEARFRAME_FACTOR_PRECISION``,
-    whose ``auto`` (default) is ``single`` (block_eigen polishes the pairs in double). An unknown
-    value is a SolverError naming the variable."""
+def resolve_precision() -> str:
+    """The factor precision ``GEARFRAME_FACTOR_PRECISION`` names (default ``auto``). A single-precision
+    factor refines every solve in double; under the block eigensolver its raw solves drive the
+    Krylov space and the pairs are polished in double instead (block_eigen). At 277k DOF single
+    cost 1.3× the CPU of double (700 solve columns against 496), for 0.63× the factor's memory:
+    hence ``auto`` takes it only where double would not fit. An unknown value is a SolverError."""
     name = os.environ.get(ENV_PRECISION) or "auto"
     if name not in PRECISIONS:
         raise SolverError(f"{ENV_PRECISION}={name}: unknown factor precision (choose {', '.join(PRECISIONS)})")
-    if eigensolver != "block":
-        return "double"
-    return "single" if name == "auto" else name
+    return name
 
 
 #: ``auto``'s block solver must fit its vectors in this share of the memory available after the factor
@@ -78,15 +77,16 @@ def resolve_precision(eigensolver: str) -> str:
 BLOCK_MEMORY_SHARE = 0.85
 
 
-def block_fits(n_dofs: int, n_modes: int) -> bool:
-    """True when the block solver's vectors for ``n_modes`` modes (its basis V, block 16, beside the
-    result with the polish's buffer, 1.5 n_modes: 2.7 GB at 970k DOFs and 100 modes) fit in
-    :data:`BLOCK_MEMORY_SHARE` of the memory available now (after the factor); ``auto`` otherwise
-    takes ARPACK, whose basis is smaller."""
+def block_fits(n_dofs: int, n_modes: int, keep_mv: bool = False) -> bool:
+    """True when the block solver's vectors for ``n_modes`` modes fit in :data:`BLOCK_MEMORY_SHARE`
+    of the memory available now (after the factor): its basis V (block 16) beside the result with
+    the polish's buffer, 1.5 n_modes (2.7 GB at 970k DOFs and 100 modes), and with ``keep_mv`` M V
+    too (n × basis more); ``auto`` takes ARPACK, whose basis is smaller, when not even V fits."""
     from .. import guards  # noqa: PLC0415
 
     basis = max(2 * n_modes, n_modes + 64)
-    return 8.0 * n_dofs * (basis + 1.5 * n_modes + 16) <= BLOCK_MEMORY_SHARE * guards.available_memory()
+    return 8.0 * n_dofs * ((2 if keep_mv else 1) * basis + 1.5 * n_modes + 16) \
+        <= BLOCK_MEMORY_SHARE * guards.available_memory()
 
 
 def resolve_eigensolver(name: str | None, n_dofs: int) -> str:
@@ -136,7 +136,7 @@ class LanczosModalSolver(base.ModalSolver):
         n = K.shape[0]
         auto = (eigensolver or os.environ.get(ENV_EIGENSOLVER) or "auto") == "auto"
         eigensolver = resolve_eigensolver(eigensolver, n)  # before the factor: a wrong name costs nothing
-        precision = resolve_precision(eigensolver)
+        precision = resolve_precision()
         try:
             # K − σM in the format the sum gives: each back-end converts it to its own (PARDISO takes
             # the upper triangle in CSR), and a CSC copy first would be one more matrix held (0.9 GB at 1M DOFs)
@@ -157,8 +157,9 @@ class LanczosModalSolver(base.ModalSolver):
             lam_max = (2 * np.pi * fmax) ** 2 if n_modes is None and fmax is not None else None
             # a single-precision factor: its raw solves, and the pairs polished in double (block_eigen)
             inexact = getattr(solve, "inexact", None)
+            # M V kept beside the basis where it fits (8 % less CPU), else n × basis less memory
             out = block_eigsh(inexact or solve, K, M, n_modes=None if lam_max is not None else k, lam_max=lam_max,
-                              sigma=SHIFT, exact=inexact is None)
+                              sigma=SHIFT, exact=inexact is None, keep_mv=block_fits(n, k, keep_mv=True))
             solve.eigen_info = out.info  # the solves, restarts and polish steps (benchmarks/modes_memory.py)
             return out.eigenvalues, out.vectors, solve
         # a seeded random start: a symmetric one (all ones) is orthogonal to every
