@@ -69,6 +69,9 @@ class Model:
     G_by_shaft: dict[str, sp.csr_matrix] = field(default_factory=dict)
     #: senses of rotation of every shaft and mesh (gearframe.kinematics.TrainKinematics)
     kinematics: Any = None
+    #: the averaging couplings' part of K and M (gearframe.linalg.lowrank.WideSplit), or None: the
+    #: modal solver factorises K0 − σM without the bores' dense blocks and corrects by Woodbury
+    K_lowrank: Any = None
 
     def __post_init__(self) -> None:
         import scipy.sparse as sp  # noqa: PLC0415
@@ -193,13 +196,16 @@ def _transformation(ncode: int, keep: np.ndarray, constraints: list[LinearConstr
 
 
 def assemble(n_nodes: int, contributions: list[Contribution], active: np.ndarray,
-             constraints: list[LinearConstraint]):
+             constraints: list[LinearConstraint], wide: int | None = None):
     """Sum contributions into sparse matrices, then eliminate the constraints.
 
     A DOF is kept when the model type keeps it (``active``), no constraint makes it
     dependent, and some element gives it stiffness or mass or a constraint depends on
     it: a DOF with none of these (the translations of a pure polar inertia) is not part
-    of the mechanics. Returns K = TᵀK_full T, M = TᵀM_full T, T and the code→index map.
+    of the mechanics. Returns K = TᵀK_full T, M = TᵀM_full T, T and the code→index map;
+    with ``wide`` (a width, :data:`gearframe.linalg.lowrank.WIDE_MIN`) also the
+    :class:`~gearframe.linalg.lowrank.WideSplit` of the constraints whose dependent DOFs each
+    combine at least ``wide`` independent ones (averaging couplings), or None.
     """
     import scipy.sparse as sp  # noqa: PLC0415
     ncode = n_nodes * NDOF
@@ -249,17 +255,35 @@ def assemble(n_nodes: int, contributions: list[Contribution], active: np.ndarray
                   else [None, None])
     out = []
     Tt = T.T.tocsr()
+    split = None
+    if wide is not None:
+        from .linalg.lowrank import WideSplitBuilder  # noqa: PLC0415
+
+        dep = [c.dependent for c in constraints if c.independent.size >= wide and active[c.dependent].all()]
+        if dep:
+            dep = np.concatenate(dep)
+            is_dep = np.zeros(ncode, bool)
+            is_dep[dep] = True
+            near = [c.dofs[is_dep[c.dofs].any(axis=1)].ravel() for c in contributions]
+            split = WideSplitBuilder(T, dep, np.concatenate(near))
     for (r, q, v), B in zip(pattern.values(), block_sums):
         if r:
             A = sp.csr_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(q))), shape=(ncode, ncode))
             A = A if B is None else A + B
         else:
             A = B if B is not None else sp.csr_matrix((ncode, ncode))
+        if split is not None:
+            split.add(A)  # the averaging couplings' part, before A_full is dropped
         A = (Tt @ A @ T).tocsr()
         A.sum_duplicates()
         A.eliminate_zeros()
         out.append(A)
-    return out[0], out[1], T, index
+    if wide is None:
+        return out[0], out[1], T, index
+    split = split.split if split is not None else None
+    if split is not None:
+        split.checksum = split.fingerprint(out[0], out[1])
+    return out[0], out[1], T, index, split
 
 
 def _reduced(batches, T, Tt) -> sp.csr_matrix:
@@ -412,7 +436,9 @@ def build_model(source: str | Path | dict, registry: Registry | None = None, bas
     if cfg.model.dofs == "torsion":
         active[:] = False
         active[_torsion_axis(elements)::NDOF] = True
-    K, M, T, index = assemble(layout.n_nodes, contributions, active, constraints)
+    from .linalg.lowrank import WIDE_MIN  # noqa: PLC0415
+
+    K, M, T, index, lowrank = assemble(layout.n_nodes, contributions, active, constraints, wide=WIDE_MIN)
     for name, A in (("stiffness", K), ("mass", M)):
         if not np.isfinite(A.data).all():  # finite batches whose sum overflows
             raise ConfigError(f"the assembled {name} matrix overflows (inf): a stiffness, mass or material value "
@@ -424,4 +450,4 @@ def build_model(source: str | Path | dict, registry: Registry | None = None, bas
     if slow:
         context.warnings.append(f"model.factorisation: {slow}")
     return Model(cfg, components, elements, graph, layout, contributions, K, M, T, index,
-                 free_bodies(graph), path, context.warnings, C, K_cross, G_by_shaft, context.kinematics)
+                 free_bodies(graph), path, context.warnings, C, K_cross, G_by_shaft, context.kinematics, lowrank)

@@ -103,10 +103,11 @@ class LanczosModalSolver(base.ModalSolver):
         if K.shape[0] <= DENSE_LIMIT:
             lam, phi = self._dense(K, M)  # the former private name: code that replaced it still works
         else:
-            lam, phi, factor = self.eigenpairs(K, M, fmax, n_modes, method, eigensolver)
+            lam, phi, factor = self.eigenpairs(K, M, fmax, n_modes, method, eigensolver,
+                                               lowrank=getattr(model, "K_lowrank", None))
         return modal_result(model, lam, phi, fmax, n_modes, factor, time.perf_counter() - t0)
 
-    def eigenpairs(self, K, M, fmax, n_modes, method=None, eigensolver="arpack"):
+    def eigenpairs(self, K, M, fmax, n_modes, method=None, eigensolver="arpack", lowrank=None):
         """The lowest eigenpairs by ARPACK, or the block solver (up past ``fmax``, or ``n_modes``), and the
         factor used; ``eigensolver`` as in :func:`resolve_eigensolver` (``auto`` takes ARPACK where the
         block basis would not fit beside the factor, :func:`block_fits`)."""
@@ -118,7 +119,10 @@ class LanczosModalSolver(base.ModalSolver):
         try:
             # K − σM in the format the sum gives: each back-end converts it to its own (PARDISO takes
             # the upper triangle in CSR), and a CSC copy first would be one more matrix held (0.9 GB at 1M DOFs)
-            solve = factorise(K - SHIFT * M, method, registry=self.registry)
+            # lowrank (model.K_lowrank): the averaging couplings' dense bore blocks kept out of the factor (Woodbury)
+            from ..linalg.lowrank import factorise_shifted  # noqa: PLC0415
+
+            solve = factorise_shifted(K, M, SHIFT, lowrank, method, registry=self.registry)
         except GearframeError:
             raise
         except Exception as exc:  # noqa: BLE001 - SuperLU "exactly singular", CHOLMOD/PARDISO/MUMPS errors

@@ -1,0 +1,130 @@
+"""The averaging couplings' dense bore blocks kept out of the factor (gearframe/linalg/lowrank.py).
+
+On the example gearbox (examples/cad_casing/gearbox.yaml, four bearings tied to their bores by
+averaging couplings) with the committed 60 mm housing (tests/data/housing_60mm.msh, 22k DOF):
+
+- the Woodbury solve of K − σM (on a PARDISO factor of A0) against SuperLU's direct solve of
+  the whole matrix (another library's factorisation), a block of 8 right sides, 1e-10
+  relative: both are direct solves of one well-conditioned SPD matrix, and they agree to
+  about 1e-13 (the residual of either);
+- A0 = K0 − σM, the factorised part, against its physics: the housing with its bores unloaded
+  beside the gear train held by its bearings to rigid ground, i.e. the union of two models
+  built apart (the casing alone; the train with ``housing`` ground), 1e-8 relative on the 12
+  lowest frequencies (eigsh at tol 1e-12);
+- the gearbox's modes with and without the split, 1e-10 relative (measured 7e-13).
+
+Mutations checked: the correction dropped (solve returns A0⁻¹b: the first and third tests
+fail, by 1e-2 and more), its sign flipped (the same), the wide rows left in T_o (K0 keeps the
+bores' blocks and the shaft's coupling: the second test fails).
+"""
+
+import copy
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as spla
+import yaml
+
+import gearframe as gf
+from gearframe.linalg import factorise
+from gearframe.linalg.lowrank import _replace_block, factorise_shifted
+from gearframe.solvers.modal import SHIFT, LanczosModalSolver
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = Path(__file__).resolve().parent / "data"
+
+
+@pytest.fixture(scope="module")
+def gearbox(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("lowrank")
+    shutil.copy(DATA / "housing_60mm.msh", folder / "housing.msh")
+    raw = yaml.safe_load((ROOT / "examples" / "cad_casing" / "gearbox.yaml").read_text())
+    raw.pop("studies")
+    raw["components"]["casing"]["mesh"] = str(folder / "housing.msh")
+    return raw, gf.build_model(raw)
+
+
+def test_the_split_is_there_and_small(gearbox):
+    raw, model = gearbox
+    split = model.K_lowrank
+    assert split is not None and split.G.shape[0] == 4 * 6  # four couplings, six reference DOFs each
+    # the bores' dense blocks are in K, not in K0 on the block: K0 keeps the mesh's couplings only
+    KB = model.K[split.block][:, split.block]
+    assert split.K0_block.nnz < 0.25 * KB.nnz
+    assert split.nbytes() < 0.05 * (model.K.data.nbytes + model.K.indices.nbytes)
+
+
+def test_woodbury_solve_equals_a_direct_solve_of_the_whole_matrix(gearbox):
+    _, model = gearbox
+    A = model.K - SHIFT * model.M
+    B = np.random.default_rng(3).standard_normal((model.n_dofs, 8))
+    ref = factorise(A, "superlu").solve(B)  # the whole matrix, by another library than the split's
+    factor = factorise_shifted(model.K, model.M, SHIFT, model.K_lowrank, "pardiso")
+    assert factor.stats["lowrank_rank"] > 0  # the split path was taken
+    X = factor.solve(B)
+    assert np.linalg.norm(X - ref) / np.linalg.norm(ref) < 1e-10
+    x = factor.solve(B[:, 0])  # a single vector as well
+    assert x.shape == (model.n_dofs,)
+    assert np.linalg.norm(x - ref[:, 0]) / np.linalg.norm(ref[:, 0]) < 1e-10
+
+
+def _lowest_hz(K, M, k):
+    """The k lowest frequencies [Hz] of (K, M): shift-invert eigsh on a factor of K − σM, tol 1e-12."""
+    solve = factorise(K - SHIFT * M, "pardiso")
+    op = spla.LinearOperator(K.shape, matvec=solve, dtype=float)
+    lam = spla.eigsh(K, k=k, M=M, sigma=SHIFT, which="LM", OPinv=op, tol=1e-12,
+                     v0=np.random.default_rng(0).standard_normal(K.shape[0]))[0]
+    return np.sort(np.sqrt(np.maximum(lam, 0)) / (2 * np.pi))
+
+
+def test_the_factorised_part_is_the_unloaded_housing_beside_the_grounded_train(gearbox):
+    raw, model = gearbox
+    split = model.K_lowrank
+    A0 = _replace_block((model.K - SHIFT * model.M).tocsr(), split.block, split.shifted_block(SHIFT))
+    K0 = A0 + SHIFT * model.M
+    casing = copy.deepcopy(raw)
+    casing["components"] = {"casing": raw["components"]["casing"]}
+    train = copy.deepcopy(raw)
+    del train["components"]["casing"]
+    for c in train["components"].values():
+        if c.get("housing") == "casing":
+            for key in ("housing", "coupling", "bore_nodes"):
+                c.pop(key)
+    k = 12
+    parts = [gf.build_model(casing), gf.build_model(train)]
+    ref = np.sort(np.concatenate([_lowest_hz(p.K, p.M, k) for p in parts]))[:k]
+    got = _lowest_hz(K0, model.M, k)
+    elastic = ref > 1.0  # the train's rigid rotation (motor to load): 0 Hz in both
+    np.testing.assert_allclose(got[elastic], ref[elastic], rtol=1e-8)
+    assert np.all(got[~elastic] < 1.0)
+
+
+def test_modes_with_and_without_the_split_are_identical(gearbox):
+    """The modal solver's path (LanczosModalSolver.eigenpairs, ARPACK at tol 1e-10) with model.K_lowrank
+    and without."""
+    _, model = gearbox
+    solver = LanczosModalSolver()
+    lam1, _, factor = solver.eigenpairs(model.K, model.M, None, 16, "pardiso", "arpack", lowrank=model.K_lowrank)
+    assert factor.stats["lowrank_rank"] > 0  # the split was taken
+    lam0, _, factor = solver.eigenpairs(model.K, model.M, None, 16, "pardiso", "arpack")
+    assert "lowrank_rank" not in factor.stats
+    f1, f0 = [np.sqrt(np.abs(np.sort(v))) / (2 * np.pi) for v in (lam1, lam0)]
+    assert f0[0] < 1e-3 and f1[0] < 1e-3  # the train's free rotation
+    np.testing.assert_allclose(f1[1:], f0[1:], rtol=1e-10)
+    result = solver.solve(model, fmax=None, n_modes=8, factorisation="pardiso", eigensolver="arpack")
+    assert result.shifted_solve.stats["lowrank_rank"] > 0  # solve() hands eigenpairs the model's split
+
+
+def test_a_split_of_another_stiffness_is_not_used(gearbox):
+    """A K changed since the build (gears.deflection adds a mesh's change in place) is factorised
+    whole: the split's fingerprint no longer matches."""
+    _, model = gearbox
+    K = model.K.copy()
+    K[model.K_lowrank.block[0], model.K_lowrank.block[0]] *= 1.5
+    factor = factorise_shifted(K, model.M, SHIFT, model.K_lowrank)
+    assert "lowrank_rank" not in getattr(factor, "stats", {})
+    b = np.random.default_rng(4).standard_normal(model.n_dofs)
+    x = factor.solve(b)
+    assert np.linalg.norm((K - SHIFT * model.M) @ x - b) < 1e-10 * np.linalg.norm(b)
