@@ -205,9 +205,12 @@ def assemble(n_nodes: int, contributions: list[Contribution], active: np.ndarray
     of the mechanics. Returns K = TᵀK_full T, M = TᵀM_full T, T and the code→index map;
     with ``wide`` (a width, :data:`gearframe.linalg.lowrank.WIDE_MIN`) also the
     :class:`~gearframe.linalg.lowrank.WideSplit` of the constraints whose dependent DOFs each
-    combine at least ``wide`` independent ones (averaging couplings), or None.
+    combine at least ``wide`` independent ones (averaging couplings), or None (none, or fewer
+    than :data:`~gearframe.linalg.lowrank.SPLIT_MIN_DOFS` DOFs).
     """
     import scipy.sparse as sp  # noqa: PLC0415
+
+    from .linalg import lowrank  # noqa: PLC0415 - numpy only
     ncode = n_nodes * NDOF
     present = np.zeros(ncode, bool)
     for c in contributions:
@@ -256,7 +259,7 @@ def assemble(n_nodes: int, contributions: list[Contribution], active: np.ndarray
     out = []
     Tt = T.T.tocsr()
     split = None
-    if wide is not None:
+    if wide is not None and T.shape[1] >= lowrank.SPLIT_MIN_DOFS:
         from .linalg.lowrank import WideSplitBuilder  # noqa: PLC0415
 
         dep = [c.dependent for c in constraints if c.independent.size >= wide and active[c.dependent].all()]

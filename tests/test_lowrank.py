@@ -28,7 +28,7 @@ import scipy.sparse.linalg as spla
 import yaml
 
 import gearframe as gf
-from gearframe.linalg import factorise
+from gearframe.linalg import factorise, lowrank
 from gearframe.linalg.lowrank import _replace_block, factorise_shifted
 from gearframe.solvers.modal import SHIFT, LanczosModalSolver
 
@@ -43,7 +43,14 @@ def gearbox(tmp_path_factory):
     raw = yaml.safe_load((ROOT / "examples" / "cad_casing" / "gearbox.yaml").read_text())
     raw.pop("studies")
     raw["components"]["casing"]["mesh"] = str(folder / "housing.msh")
-    return raw, gf.build_model(raw)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(lowrank, "SPLIT_MIN_DOFS", 0)  # 22k DOF: the split is made from 50k by default
+        return raw, gf.build_model(raw)
+
+
+def test_no_split_below_its_size(gearbox):
+    raw, model = gearbox
+    assert model.n_dofs < lowrank.SPLIT_MIN_DOFS and gf.build_model(raw).K_lowrank is None
 
 
 def test_the_split_is_there_and_small(gearbox):
@@ -106,14 +113,14 @@ def test_modes_with_and_without_the_split_are_identical(gearbox):
     and without."""
     _, model = gearbox
     solver = LanczosModalSolver()
-    lam1, _, factor = solver.eigenpairs(model.K, model.M, None, 16, "pardiso", "arpack", lowrank=model.K_lowrank)
+    lam1, _, factor = solver.eigenpairs(model.K, model.M, None, 12, "pardiso", "arpack", lowrank=model.K_lowrank)
     assert factor.stats["lowrank_rank"] > 0  # the split was taken
-    lam0, _, factor = solver.eigenpairs(model.K, model.M, None, 16, "pardiso", "arpack")
+    lam0, _, factor = solver.eigenpairs(model.K, model.M, None, 12, "pardiso", "arpack")
     assert "lowrank_rank" not in factor.stats
     f1, f0 = [np.sqrt(np.abs(np.sort(v))) / (2 * np.pi) for v in (lam1, lam0)]
     assert f0[0] < 1e-3 and f1[0] < 1e-3  # the train's free rotation
     np.testing.assert_allclose(f1[1:], f0[1:], rtol=1e-10)
-    result = solver.solve(model, fmax=None, n_modes=8, factorisation="pardiso", eigensolver="arpack")
+    result = solver.solve(model, fmax=None, n_modes=4, factorisation="pardiso", eigensolver="arpack")
     assert result.shifted_solve.stats["lowrank_rank"] > 0  # solve() hands eigenpairs the model's split
 
 

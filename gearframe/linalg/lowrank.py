@@ -41,6 +41,12 @@ if TYPE_CHECKING:  # pragma: no cover
 #: a constraint whose dependent DOFs each combine at least this many independent ones is split off
 #: (an averaging coupling over a bore: 3 × its node count; a rigid one: 6 per dependent DOF)
 WIDE_MIN = 24
+#: the split from this many DOFs. Each solve adds a gemm over Z = A0⁻¹W (n × r, r = 10 to 12 per
+#: coupling), about r·n/(2 nnz(L)) of the factor's solve; the bores' blocks cost about 10 % of
+#: nnz(L) and 15 % of the factor's flops from 150k DOFs (benchmarks/lowrank_coupling.json). On the
+#: 60 mm housing (22k DOF) a 16-mode ARPACK solve took 1.29 CPU s with the split against 1.00 s
+#: without: below this a modal solve takes seconds either way (as BLOCK_MIN_DOFS in solvers/modal.py)
+SPLIT_MIN_DOFS = 50_000
 #: eigenvalues of U C Uᵀ below this share of the largest are dropped (rounding of the QR)
 RANK_TOL = 1e-13
 
@@ -229,14 +235,17 @@ def woodbury(factor0: Factor, W: np.ndarray, lam: np.ndarray, block: np.ndarray)
     Z = factor0.solve(Wn) if r else np.zeros((n, 0))
     del Wn
     H = np.diag(1.0 / lam) + W.T @ Z[block]  # capacitance Λ⁻¹ + WᵀA0⁻¹W (r × r, symmetric, indefinite)
-    lu = la.lu_factor(0.5 * (H + H.T)) if r else None
+    # P = H⁻¹Wᵀ (r × b) once, by an LU of H: a solve then adds Z (P y_block), one gemm over Z (n × r),
+    # which costs about r·n/(2 nnz(L)) of the factor's own solve (5 % at 277k DOF)
+    P = la.lu_solve(la.lu_factor(0.5 * (H + H.T)), W.T) if r else np.zeros((0, block.size))
+    Z = np.ascontiguousarray(Z)
 
     def solve(b):
         y = factor0.solve(b)
-        if not r:
-            return y
-        c = la.lu_solve(lu, W.T @ y[block])
-        return y - Z @ c
+        if r:
+            y = y if y.flags.writeable else y.copy()
+            y -= Z @ (P @ y[block])
+        return y
 
     out = Factor(solve, factor0.name, n, block=True, release=factor0.release, keep=(factor0, Z))
     stats = dict(getattr(factor0, "stats", {}) or {})
