@@ -163,7 +163,9 @@ class WideSplitBuilder:
         self.To.eliminate_zeros()
         near = self.To[np.setdiff1d(np.asarray(coupled, np.int64), self.D)].indices
         self.block = np.union1d(np.unique(self.G.indices), near)
-        self.ToB = self.To.tocsc()[:, self.block]
+        ToB = self.To.tocsc()[:, self.block].tocsr()
+        self.codes = np.unique(ToB.nonzero()[0])  # the node-DOF codes the block's DOFs move
+        self.ToB = ToB[self.codes]
         self.parts = []
 
     def add(self, A_full) -> None:
@@ -174,7 +176,8 @@ class WideSplitBuilder:
         rows = A_full[self.D].tocsr()  # A_full[D, :] (symmetric: the columns D too)
         Y = (self.To.T @ rows.T).tocsr()
         Y.eliminate_zeros()
-        block0 = (self.ToB.T @ (A_full @ self.ToB)).tocsr()
+        sub = A_full[self.codes][:, self.codes]  # the few rows and columns the block needs, not all of A_full
+        block0 = (self.ToB.T @ (sub @ self.ToB)).tocsr()
         self.parts.append((block0, Y, rows[:, self.D].toarray()))
 
     @property
