@@ -1,4 +1,4 @@
-"""Wide multipoint constraints (averaging, RBE3-like couplings) kept out of the factor (docs/theory.md §12).
+"""Wide multipoint constraints (averaging, RBE3-like couplings) kept out of the factor (docs/theory.md §7).
 
 A reference node whose six DOFs are the weighted average u_r = G u of many bore DOFs
 is eliminated exactly by the constraint transformation T, so the bearing's spring between
@@ -20,8 +20,9 @@ Woodbury:
 with U C Uᵀ = W Λ Wᵀ (W orthonormal, from a QR of U and the eigenvalues of the small
 R C Rᵀ; C is indefinite, so no Cholesky of it). A0 keeps the shafts on their bearings'
 shaft-side stiffness: it is as well conditioned as A, and the correction loses no digits
-(a split that moved the whole bearing out of A0 would leave the shafts floating on −σM
-alone, and the correction would cancel ~k/|σ|m ≈ 1e7 of the solution).
+(a split that moved the whole bearing out of A0, r = 6, would leave the shafts floating on
+−σM alone, and the correction would have to cancel parts of A0⁻¹b about k/(|σ| m) larger
+than the solution: an estimate of 1e7 here, k = 1e9 N/m, |σ| m ≈ 40 s⁻² × 6 kg).
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ if TYPE_CHECKING:  # pragma: no cover
 WIDE_MIN = 24
 #: the split from this many DOFs. Each solve adds a gemm over Z = A0⁻¹W (n × r, r = 10 to 12 per
 #: coupling), about r·n/(2 nnz(L)) of the factor's solve; the bores' blocks cost about 10 % of
-#: nnz(L) and 15 % of the factor's flops from 150k DOFs (benchmarks/lowrank_coupling.json). On the
+#: nnz(L) and 15 % of the factor's flops at 151k and 277k DOFs (benchmarks/lowrank_coupling_277k.json). On the
 #: 60 mm housing (22k DOF) a 16-mode ARPACK solve took 1.29 CPU s with the split against 1.00 s
 #: without: below this a modal solve takes seconds either way (as BLOCK_MIN_DOFS in solvers/modal.py)
 SPLIT_MIN_DOFS = 50_000
