@@ -260,7 +260,7 @@ def woodbury(factor0: Factor, W: np.ndarray, lam: np.ndarray, block: np.ndarray)
 
 
 def factorise_shifted(K, M, sigma: float, split: WideSplit | None = None, method: str | None = None,
-                      registry: "Registry | None" = None) -> Factor:
+                      registry: "Registry | None" = None, factorise=factorise) -> Factor:
     """A :class:`Factor` of K − σM; with a ``split``, by a factor of A0 = K0 − σM and Woodbury.
 
     Parameters
@@ -274,6 +274,9 @@ def factorise_shifted(K, M, sigma: float, split: WideSplit | None = None, method
         or M, :meth:`WideSplit.fingerprint`: K − σM as it is).
     method, registry
         As for :func:`gearframe.linalg.factorise`.
+    factorise : callable, optional
+        ``factorise(A, method, registry=registry)`` → Factor (default :func:`gearframe.linalg.factorise`;
+        the modal solver passes its module's name for it, which tests and callers may replace).
 
     Returns
     -------

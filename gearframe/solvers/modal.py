@@ -122,7 +122,7 @@ class LanczosModalSolver(base.ModalSolver):
             # lowrank (model.K_lowrank): the averaging couplings' dense bore blocks kept out of the factor (Woodbury)
             from ..linalg.lowrank import factorise_shifted  # noqa: PLC0415
 
-            solve = factorise_shifted(K, M, SHIFT, lowrank, method, registry=self.registry)
+            solve = factorise_shifted(K, M, SHIFT, lowrank, method, registry=self.registry, factorise=factorise)
         except GearframeError:
             raise
         except Exception as exc:  # noqa: BLE001 - SuperLU "exactly singular", CHOLMOD/PARDISO/MUMPS errors
