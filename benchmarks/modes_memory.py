@@ -10,7 +10,8 @@ the analysers and the JSON: prints one JSON object, each phase's wall and CPU se
 peak [GiB], the load average (the machine may be shared: compare CPU seconds), the
 eigensolver that ``auto`` took, and PARDISO's own figures of the factor (its analysis and
 factorisation seconds apart, ordering, nnz(L), Mflop, memory estimate). ``GEARFRAME_EIGENSOLVER=arpack``
-(or ``block``) before the command chooses the eigensolver.
+(or ``block``) before the command chooses the eigensolver. ``--save FILE`` (before the command's
+arguments) also writes the command's JSON output to FILE, to diff the results of two versions.
 """
 
 from __future__ import annotations
@@ -37,6 +38,9 @@ def rss_gib() -> float:
 
 
 def main(argv: list[str]) -> None:
+    save = None
+    if argv[:1] == ["--save"]:
+        save, argv = argv[1], argv[2:]
     import gearframe as gf
     import gearframe.pipeline as pipeline
     import gearframe.serialise as serialise
@@ -89,6 +93,9 @@ def main(argv: list[str]) -> None:
         rc = cli_main(["modes", *argv, "--json"])
     enter("end")
     n_dofs = json.loads(out.getvalue()).get("dofs") if rc == 0 else None
+    if save:
+        with open(save, "w", encoding="utf-8") as fh:
+            fh.write(out.getvalue())
     print(json.dumps({"command": "gearframe modes " + " ".join(argv), "exit": rc, "n_dofs": n_dofs,
                       "blas_threads": int(os.environ["MKL_NUM_THREADS"]), "cpus": os.cpu_count(),
                       **extra, "loadavg_end": os.getloadavg()[0],
