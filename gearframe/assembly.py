@@ -418,6 +418,9 @@ def build_model(source: str | Path | dict, registry: Registry | None = None, bas
             raise ConfigError(f"the assembled {name} matrix overflows (inf): a stiffness, mass or material value "
                               "is out of any physical range")
     C, K_cross, G_by_shaft = assemble_speed(contributions, T)
+    if cache is None:  # a sweep's cache keeps them held: its next point sums them again
+        for c in contributions:
+            c.release()  # summed: a casing's element matrices are computed again where read (energy rates)
     from .linalg import scaling_warning  # noqa: PLC0415
 
     slow = scaling_warning(K.shape[0], cfg.model.factorisation)

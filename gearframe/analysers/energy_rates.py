@@ -40,10 +40,15 @@ def strain_energies(model, shapes: np.ndarray):
     """(component, group, φᵀK_eφ per mode) for every stiffness contribution.
 
     The elements of a contribution are taken in batches of at most :data:`BATCH_BYTES` of
-    gathered shapes, so that the memory does not grow with the mesh.
+    gathered shapes, so that the memory does not grow with the mesh. Each batch's shapes
+    on its node-DOF codes are the rows of T φ it needs (``T[codes] @ φ``, the same row sums
+    as ``model.expand``): T φ on every code at once was n_codes × m, 1.5 GB for 100 modes of
+    a 970k-DOF housing (6 codes per node, 3 of them DOFs of a solid's node). A contribution's
+    stiffness is read batch by batch (:meth:`~gearframe.elements.base.Contribution.batch`),
+    so a casing's recomputed element matrices are never all in memory.
     """
-    full = model.expand(shapes)  # every node-DOF code, constrained ones included
-    m = full.shape[1]
+    shapes = np.asarray(shapes).reshape(model.T.shape[1], -1)
+    m = shapes.shape[1]
     for c in model.contributions:
         if c.stiffness is None:
             continue
@@ -51,9 +56,10 @@ def strain_energies(model, shapes: np.ndarray):
         batch = max(1, BATCH_BYTES // (8 * n_dof * max(m, 1)))
         u = np.zeros(m)
         for s in range(0, n_el, batch):
-            P = full[c.dofs[s:s + batch]]  # (batch, n_dof, m)
+            d = c.dofs[s:s + batch]
+            P = (model.T[d.ravel()] @ shapes).reshape(*d.shape, m)  # (batch, n_dof, m)
             # two operands: a batched matmul, then a reduction (1.7× the 3-operand einsum)
-            u += np.einsum("eim,eim->m", P, c.stiffness[s:s + batch] @ P)
+            u += np.einsum("eim,eim->m", P, c.batch("stiffness", s, s + batch) @ P)
         yield c.component, c.group, u
 
 

@@ -129,6 +129,76 @@ class Contribution:
                     raise ValueError(f"{self.component}: {name} shape {mat.shape} != {(n_el, nd, nd)}")
                 setattr(self, name, mat)
 
+    def batch(self, name: str, start: int, stop: int) -> np.ndarray | None:
+        """Matrices ``name`` (one of :attr:`MATRICES`) of the elements ``start:stop``, or None.
+
+        What a reader of a large batch element by element calls (the energy rates): a
+        :class:`ComputedContribution` computes that slice alone.
+        """
+        mat = getattr(self, name)
+        return None if mat is None else mat[start:stop]
+
+    def release(self) -> None:
+        """Drop the matrices that can be computed again (:class:`ComputedContribution`); no-op here."""
+
+
+class ComputedContribution(Contribution):
+    """A stiffness and mass batch held while the model is assembled, computed again when read later.
+
+    A casing's element matrices are the largest arrays of a model after K and M (2.4 GB for a
+    970k-DOF tet10 housing, twice K); once summed, only the strain energies read the stiffness
+    again. :meth:`release` (called by the build once K and M are assembled) drops them; a
+    later read of ``stiffness`` or ``mass`` computes the whole batch anew (not kept), and
+    :meth:`batch` only the slice asked for.
+
+    Parameters
+    ----------
+    component, group, dofs
+        As :class:`Contribution`.
+    compute : callable
+        ``compute(name, start, stop)``: the matrices ``name`` (``"stiffness"`` or ``"mass"``) of
+        the elements ``start:stop``, (stop − start, n_dof, n_dof); each element's the same bit
+        for bit whatever the slice (a module-level class of the element, so a model pickles).
+    stiffness, mass : ndarray (n_el, n_dof, n_dof)
+        The whole batch, as ``compute`` gives it, held until :meth:`release`.
+    """
+
+    def __init__(self, component: str, group: str | None, dofs: np.ndarray, compute, stiffness: np.ndarray,
+                 mass: np.ndarray | None = None):
+        self._compute = compute
+        self._held = {"stiffness": stiffness, "mass": mass}
+        self._names = tuple(k for k, v in self._held.items() if v is not None)
+        super().__init__(component, group, dofs)  # checks dofs; damping and the others stay None
+        for name in self._names:
+            mat = self._held[name]
+            if mat.shape != (*self.dofs.shape, self.dofs.shape[1]):
+                raise ValueError(f"{component}: {name} shape {mat.shape} != {(*self.dofs.shape, self.dofs.shape[1])}")
+
+    def _get(self, name: str) -> np.ndarray | None:
+        held = self._held.get(name)
+        if held is not None or name not in self._names:
+            return held
+        return self._compute(name, 0, len(self.dofs))
+
+    def _set(self, name: str, value) -> None:
+        # the dataclass' __init__ and __post_init__ set None and the held array itself: nothing to do
+        if value is not None and value is not self._held.get(name):
+            raise AttributeError(f"{name} of a computed contribution is computed, not set")
+
+    stiffness = property(lambda self: self._get("stiffness"), lambda self, v: self._set("stiffness", v))
+    mass = property(lambda self: self._get("mass"), lambda self, v: self._set("mass", v))
+
+    def batch(self, name: str, start: int, stop: int) -> np.ndarray | None:
+        if name not in self._names:
+            return super().batch(name, start, stop)
+        held = self._held[name]
+        if held is not None:
+            return held[start:stop]
+        return self._compute(name, start, min(stop, len(self.dofs)))
+
+    def release(self) -> None:
+        self._held = {k: None for k in self._held}
+
 
 @dataclass
 class LinearConstraint:

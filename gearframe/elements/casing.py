@@ -33,7 +33,7 @@ from ..errors import ConfigError
 from ..guards import check_casing, check_cutoff, check_mesh_file
 from ..io.mesh import SHELL_TYPES, CasingMesh, read_mesh
 from ..plausibility import check_mesh_extent
-from .base import GROUND, NDOF, Contribution, Element, LinearConstraint, Reference, codes
+from .base import GROUND, NDOF, ComputedContribution, Contribution, Element, LinearConstraint, Reference, codes
 from .shaft import Shaft
 
 UNITS = {"m": 1.0, "mm": 1e-3, "cm": 1e-2}
@@ -136,6 +136,29 @@ def _read_reduction(file: Path):
     if not all(np.isfinite(a).all() for a in (red.K, red.M, red.recovery, red.frequencies_hz)):
         return None  # damaged too (a NaN is no fault of the material): rebuilt
     return red, nodes
+
+
+class _CellMatrices:
+    """``compute(name, start, stop)`` of a casing cell block's :class:`ComputedContribution`: the
+    stiffness or mass of its cells ``start:stop`` from the mesh (module level: a model pickles)."""
+
+    def __init__(self, points, conn, kind, thick, E, nu, rho, drilling, lumped):
+        self.points, self.conn, self.kind = points, conn, kind
+        self.thick, self.E, self.nu, self.rho = thick, E, nu, rho
+        self.drilling, self.lumped = drilling, lumped
+
+    def __call__(self, name: str, start: int, stop: int) -> np.ndarray:
+        from ..fem.shell import shell_matrices  # noqa: PLC0415
+        from ..fem.solid import solid_matrices  # noqa: PLC0415
+
+        sl = slice(start, stop)
+        xyz = self.points[self.conn[sl]]
+        if self.kind in SHELL_TYPES:
+            K, M = shell_matrices(xyz, self.thick[sl], self.E[sl], self.nu[sl], self.rho[sl], self.kind,
+                                  drilling=self.drilling, lumped=self.lumped)
+        else:
+            K, M = solid_matrices(xyz, self.E[sl], self.nu[sl], self.rho[sl], self.kind, lumped=self.lumped, only=name)
+        return K if name == "stiffness" else M
 
 
 def skew(r: np.ndarray) -> np.ndarray:
@@ -362,7 +385,10 @@ class Casing(Element):
             except ValueError as exc:  # inverted, degenerate or warped elements, named by their index
                 raise ConfigError(f"{self.mesh_path.name}, cell block {b} ({block.kind}; element indices count "
                                   f"from 0 within the block): {exc}", self.loc("mesh")) from None
-            out.append(Contribution(self.id, "casing", dofs, stiffness=K, mass=M))
+            # held until assembled, then computed again where read (the strain energies): see ComputedContribution
+            compute = _CellMatrices(self.mesh.points, block.conn, block.kind, thick, E, nu, rho, self.params.drilling,
+                                    self._lumped(block.kind))
+            out.append(ComputedContribution(self.id, "casing", dofs, compute, stiffness=K, mass=M))
         for i, sup in enumerate(self.params.supports):
             nodes = self._support_nodes(sup, i)
             if sup.translational is not None:

@@ -325,7 +325,7 @@ def element_volume(xyz, kind) -> np.ndarray:
     return det @ w
 
 
-def solid_matrices(xyz, E, nu, rho, kind, lumped=False):
+def solid_matrices(xyz, E, nu, rho, kind, lumped=False, only=None):
     """Stiffness and mass matrices of a batch of solid elements.
 
     Parameters
@@ -346,6 +346,10 @@ def solid_matrices(xyz, E, nu, rho, kind, lumped=False):
         meshio cell type.
     lumped : bool, optional
         Diagonal mass: row sums (linear elements) or HRZ scaling (quadratic); default consistent.
+    only : {'stiffness', 'mass'}, optional
+        Compute that matrix alone and return None for the other (a casing's element matrices
+        recomputed for its strain energies need no mass). Each element's matrices are the
+        same, bit for bit, whatever the batch it is computed in.
 
     Returns
     -------
@@ -378,11 +382,15 @@ def solid_matrices(xyz, E, nu, rho, kind, lumped=False):
         raise ValueError("solid material needs E > 0, rho > 0 and −1 < nu < 0.5")
     lam = E * nu / ((1 + nu) * (1 - 2 * nu))
     mu = E / (2 * (1 + nu))
+    if only not in (None, "stiffness", "mass"):
+        raise ValueError(f"only must be 'stiffness', 'mass' or None, got {only!r}")
     nd = 3 * n_nodes
-    K = np.empty((n_el, nd, nd))
-    M = np.empty((n_el, nd, nd))
+    K = np.empty((n_el, nd, nd)) if only != "mass" else None
+    M = np.empty((n_el, nd, nd)) if only != "stiffness" else None
     for s in range(0, n_el, _CHUNK):
         sl = slice(s, s + _CHUNK)
-        K[sl] = _stiffness(kind, xyz[sl], lam[sl], mu[sl], offset=s)
-        M[sl] = _mass(kind, xyz[sl], rho[sl], lumped)
+        if K is not None:
+            K[sl] = _stiffness(kind, xyz[sl], lam[sl], mu[sl], offset=s)
+        if M is not None:
+            M[sl] = _mass(kind, xyz[sl], rho[sl], lumped)
     return K, M

@@ -135,7 +135,8 @@ def modal_result(model, lam: np.ndarray, phi: np.ndarray, fmax: float | None, n_
     else:
         complete = float(f[keep].max()) if keep.any() else 0.0
     kept = order[keep]
-    phi = np.asarray(phi)[:, kept] / mnorm[kept]
+    phi = np.asarray(phi)[:, kept]  # the one copy (the solver's φ is still held by its caller)
+    phi /= mnorm[kept]  # in place: `φ[:, kept] / mnorm` made a second n × m temporary (0.8 GB at 1M DOFs)
     res = ModalResult(lam[keep], phi, rigid[keep], n, complete, shifted_solve=factor)
     res.seconds["modal"] = (seconds or 0.0) + time.perf_counter() - t0
     if note:
