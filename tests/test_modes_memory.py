@@ -1,0 +1,156 @@
+"""What `gearframe modes` holds: a casing's element matrices released once assembled and computed
+again batch by batch, the energy rates' per-batch gather, |K| by row slabs (issue 21).
+
+References: the element routines themselves (fem/solid.py, fem/shell.py) called on the mesh
+directly, and K_casing assembled independently by scipy's COO sum. Bit-for-bit equality where
+the new path must compute the very same sums (results of `gearframe modes` stay identical);
+1e-12 against the independent COO sum, whose order of summation differs.
+"""
+
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import gearframe as gf
+from gearframe.assembly import ContributionCache
+from gearframe.elements.base import ComputedContribution, Contribution
+from gearframe.fem.shell import shell_matrices
+from gearframe.fem.solid import solid_matrices
+from gearframe.io.box import Housing, box_mesh
+
+from conftest import STEEL, config
+
+DATA = Path(__file__).resolve().parent / "data"
+TET10 = DATA / "housing_60mm.msh"
+
+
+def _box(tmp_path):
+    """Quad shells and two hexahedron housings sharing nodes (both casing cell kinds)."""
+    hs = [Housing((0.22, 0.135, 0.0), 2, 0.1, 0.04, "h0"), Housing((0.22, 0.135, 0.15), 2, 0.1, 0.04, "h1")]
+    m = box_mesh((0.0, 0.0, 0.0), (0.44, 0.27, 0.15), 0.04, housings=hs, feet=0.05)
+    path = tmp_path / "box.msh"
+    meshio.write(path, m, file_format="gmsh22", binary=False)
+    return path
+
+
+def _casing_models(tmp_path):
+    box = {"type": "casing", "mesh": str(_box(tmp_path)), "material": "steel", "thickness": 0.01,
+           "supports": [{"nodes": "feet"}]}
+    tet = {"type": "casing", "mesh": str(TET10), "units": "mm", "material": "steel"}
+    return [config({"casing": box}), config({"casing": tet})]
+
+
+def _direct(model, k, name):
+    """Block k's matrices from the element routine on the mesh (the reference); the casing's
+    k-th computed contribution is its mesh's k-th cell block."""
+    block = model.elements["casing"].mesh.blocks[k]
+    xyz = model.elements["casing"].mesh.points[block.conn]
+    n = len(xyz)
+    if block.kind in ("quad", "triangle"):
+        K, M = shell_matrices(xyz, np.full(n, 0.01), np.full(n, STEEL["E"]), np.full(n, STEEL["nu"]),
+                              np.full(n, STEEL["rho"]), block.kind, lumped=True)
+    else:
+        K, M = solid_matrices(xyz, STEEL["E"], STEEL["nu"], STEEL["rho"], block.kind)
+    return K if name == "stiffness" else M
+
+
+def _computed(model):
+    return [c for c in model.contributions if isinstance(c, ComputedContribution)]
+
+
+@pytest.mark.parametrize("case", [0, 1], ids=["shells+hexahedra", "tetra10"])
+def test_released_casing_matrices_are_computed_again_bit_for_bit(tmp_path, case):
+    model = gf.build_model(_casing_models(tmp_path)[case])
+    computed = _computed(model)
+    kinds = {b.kind for b in model.elements["casing"].mesh.blocks}
+    assert kinds == ({"quad", "hexahedron"} if case == 0 else {"tetra10"})
+    assert len(computed) == len(model.elements["casing"].mesh.blocks)
+    assert all(v is None for c in computed for v in c._held.values())  # nothing held after the build
+    for k, c in enumerate(computed):
+        n = len(c.dofs)
+        for name in ("stiffness", "mass"):
+            ref = _direct(model, k, name)
+            assert np.array_equal(getattr(c, name), ref)
+            # slices that cut the element routine's own chunks anywhere, and one past the end
+            for s, e in [(0, 1), (3, 17), (n // 2 - 5, n // 2 + 1030), (n - 2, n + 40)]:
+                assert np.array_equal(c.batch(name, s, e), ref[s:e])
+
+
+def test_a_computed_contribution_refuses_being_set_and_keeps_the_other_batches():
+    K = np.arange(2 * 36, dtype=float).reshape(2, 6, 6)
+    c = ComputedContribution("x", "g", np.arange(12).reshape(2, 6), lambda name, s, e: K[s:e] * 2, stiffness=K)
+    assert c.stiffness is K and c.batch("stiffness", 1, 2) is not None and c.mass is None
+    assert c.batch("mass", 0, 2) is None and c.batch("damping", 0, 2) is None
+    c.release()
+    assert np.array_equal(c.stiffness, 2 * K)  # from compute once released
+    with pytest.raises(AttributeError):
+        c.stiffness = K
+    plain = Contribution("y", "g", np.arange(6)[None], stiffness=np.eye(6))
+    plain.release()  # a plain batch keeps its matrices
+    assert np.array_equal(plain.batch("stiffness", 0, 1), np.eye(6)[None])
+
+
+def test_a_sweep_cache_keeps_the_casing_matrices_held(tmp_path):
+    cache = ContributionCache()
+    model = gf.build_model(_casing_models(tmp_path)[1], cache=cache)
+    c = _computed(model)[0]
+    assert c._held["stiffness"] is not None  # the next sweep point sums them again: not recomputed
+
+
+def test_casing_energy_rates_against_an_independent_coo_sum(tmp_path):
+    """The casing cells' share of strain energy φᵀ Tᵀ K_c T φ / φᵀ K φ, with K_c summed by scipy's
+    COO from the element routine; the feet on springs hold the rest. And the energy rates equal,
+    bit for bit, those of a model that kept its element matrices (a sweep's, on the same modes)."""
+    from gearframe.analysers.energy_rates import EnergyRateAnalyser
+
+    cfg = _casing_models(tmp_path)[0]
+    cfg["components"]["casing"]["supports"] = [{"nodes": "feet", "translational": 3e6}]
+    model = gf.build_model(cfg)
+    r = gf.modes(model, n_modes=14)
+    phi = r.shapes
+    rows, cols, vals = [], [], []
+    for k, c in enumerate(_computed(model)):
+        K = _direct(model, k, "stiffness")
+        nd = c.dofs.shape[1]
+        rows.append(np.repeat(c.dofs, nd, axis=1).ravel())
+        cols.append(np.tile(c.dofs, (1, nd)).ravel())
+        vals.append(K.ravel())
+    ncode = model.T.shape[0]
+    Kc = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(ncode, ncode)).tocsr()
+    full = model.T @ phi
+    ref = np.einsum("im,im->m", full, Kc @ full) / np.einsum("im,im->m", phi, model.K @ phi)
+    er = r.analyses["energy_rates"]
+    el = ~r.rigid
+    # the springs hold most of the six near-rigid modes' energy, the box most of the rest
+    assert el.sum() == 14 and ref[:6].max() < 0.2 and ref[6:].min() > 0.8
+    # atol: in the near-rigid modes the box's energy is a small difference of large element
+    # energies (round-off 5e-11 of the mode's total measured), far below any share reported
+    np.testing.assert_allclose(er.groups["casing"][el], ref[el], rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(er.groups["casing"][el] + er.groups["casing_support"][el], 1.0, rtol=1e-12)
+    held_model = gf.build_model(cfg, cache=ContributionCache())
+    assert (held_model.K != model.K).nnz == 0
+    held = EnergyRateAnalyser().analyse(held_model, r, {})
+    for g, v in held.groups.items():
+        assert np.array_equal(v, er.groups[g], equal_nan=True)
+
+
+def test_absolute_forms_by_row_slabs_equal_the_whole(monkeypatch):
+    import gearframe.linalg.forms as forms
+
+    A = sp.random(3000, 3000, density=0.01, random_state=2, format="csr")
+    A = (A + A.T).tocsr()
+    A.data -= 0.4
+    phi = np.random.default_rng(1).standard_normal((3000, 70))
+    absA = abs(A)
+    whole = np.concatenate([np.einsum("im,im->m", a, absA @ a)
+                            for a in (np.abs(phi[:, s:s + forms.COLUMN_BLOCK]) for s in range(0, 70, forms.COLUMN_BLOCK))])
+    monkeypatch.setattr(forms, "SLAB_NNZ", 997)  # slabs end mid-row-range, and many of them
+    assert len(forms._abs_slabs(A)) > 50
+    assert np.array_equal(forms.absolute_quadratic_forms(A, phi), whole)
+    # duplicates (not canonical): |a + b| of the summed entry, as abs(A) gives, not |a| + |b|
+    D = sp.csr_matrix((np.array([1.0, -3.0, 2.0]), np.array([0, 0, 1]), np.array([0, 2, 3])), shape=(2, 2))
+    assert forms._abs_slabs(D) is None
+    assert forms.absolute_quadratic_forms(D, np.ones(2))[0] == pytest.approx(4.0)
