@@ -14,7 +14,7 @@ from .config import ComponentParams, GearboxConfig, parse_config, read_file, val
 from .elements.base import DOF_NAMES, GROUND, NDOF, BuildContext, Contribution, Element, LinearConstraint
 from .elements.shaft import Shaft
 from .errors import ConfigError, did_you_mean
-from .fem.assemble import assemble_blocks, triplet_blocks
+from .fem.assemble import BlockPattern, triplet_blocks
 from .graph import build_graph, free_bodies
 from .layout import Layout
 from .plausibility import check_model
@@ -226,13 +226,13 @@ def assemble(n_nodes: int, contributions: list[Contribution], active: np.ndarray
     itype = np.int32 if ncode < 2**31 else np.int64
     names = ("stiffness", "mass")
     pattern = {name: ([], [], []) for name in names}
-    blocked, blocked_mats = [], []
+    blocked, blocked_c = [], []
     for c in contributions:
         t = triplet_blocks(c.dofs) if ncode % 3 == 0 else None
         if t is not None:
             # 3 × 3 blocks: one sorted pattern for stiffness and mass (large solid and shell meshes)
             blocked.append(t)
-            blocked_mats.append([getattr(c, name) for name in names])
+            blocked_c.append(c)
             continue
         # one index pattern per batch, shared by its stiffness and mass
         d = c.dofs.astype(itype, copy=False)
@@ -245,20 +245,28 @@ def assemble(n_nodes: int, contributions: list[Contribution], active: np.ndarray
                 r.append(rows)
                 q.append(cols)
                 v.append(mat.reshape(-1))
-    block_sums = (assemble_blocks(blocked, [list(k) for k in zip(*blocked_mats)], ncode) if blocked
-                  else [None, None])
+    blocks = BlockPattern(blocked, ncode) if blocked else None
+    del blocked
     out = []
     Tt = T.T.tocsr()
-    for (r, q, v), B in zip(pattern.values(), block_sums):
+    # one kind at a time, each sum on the node-DOF codes freed as soon as it is reduced: a 970k-DOF
+    # housing's stiffness on the codes and its two products with T are 1 GB each
+    for name, (r, q, v) in pattern.items():
+        A = blocks.sum([getattr(c, name) for c in blocked_c]) if blocks is not None else None
         if r:
-            A = sp.csr_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(q))), shape=(ncode, ncode))
-            A = A if B is None else A + B
-        else:
-            A = B if B is not None else sp.csr_matrix((ncode, ncode))
-        A = (Tt @ A @ T).tocsr()
+            P = sp.csr_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(q))), shape=(ncode, ncode))
+            A = P if A is None else P + A
+            del P
+        elif A is None:
+            A = sp.csr_matrix((ncode, ncode))
+        # explicit zeros stay (a solid's 3 × 3 mass blocks are diagonal): an entry first met through a
+        # zero term keeps its place in the product's rows, hence the order of the next product's sums
+        A = Tt @ A
+        A = (A @ T).tocsr()
         A.sum_duplicates()
         A.eliminate_zeros()
         out.append(A)
+        del A
     return out[0], out[1], T, index
 
 

@@ -129,7 +129,7 @@ def test_casing_energy_rates_against_an_independent_coo_sum(tmp_path):
     # atol: in the near-rigid modes the box's energy is a small difference of large element
     # energies (round-off 5e-11 of the mode's total measured), far below any share reported
     np.testing.assert_allclose(er.groups["casing"][el], ref[el], rtol=1e-12, atol=1e-9)
-    np.testing.assert_allclose(er.groups["casing"][el] + er.groups["casing_support"][el], 1.0, rtol=1e-12)
+    np.testing.assert_allclose(er.groups["casing"][el] + er.groups["casing_support"][el], 1.0, rtol=0, atol=1e-9)
     held_model = gf.build_model(cfg, cache=ContributionCache())
     assert (held_model.K != model.K).nnz == 0
     held = EnergyRateAnalyser().analyse(held_model, r, {})
@@ -154,3 +154,45 @@ def test_absolute_forms_by_row_slabs_equal_the_whole(monkeypatch):
     D = sp.csr_matrix((np.array([1.0, -3.0, 2.0]), np.array([0, 0, 1]), np.array([0, 2, 3])), shape=(2, 2))
     assert forms._abs_slabs(D) is None
     assert forms.absolute_quadratic_forms(D, np.ones(2))[0] == pytest.approx(4.0)
+
+
+def _batches(rng, values):
+    tri = [rng.integers(0, 40, (60, 4)), rng.integers(0, 40, (25, 2)), rng.integers(0, 40, (9, 1))]
+    kinds = [[values((60, 12, 12)), None, values((9, 3, 3))], [values((60, 12, 12)), values((25, 6, 6)), None]]
+    return tri, kinds
+
+
+def test_block_csr_sum_equals_the_coo_sum_exactly():
+    """Small integers: every order of summation gives the exact sum, so the CSR written in place
+    must equal scipy's COO → CSR sum entry for entry (a dropped term, batch or misplaced entry shows)."""
+    from gearframe.fem.assemble import assemble_blocks
+
+    rng = np.random.default_rng(3)
+    tri, kinds = _batches(rng, lambda shape: rng.integers(-9, 10, shape).astype(float))
+    n = 3 * 40
+    for A, mats in zip(assemble_blocks(tri, kinds, n), kinds):
+        rows, cols, vals = [], [], []
+        for t, mat in zip(tri, mats):
+            if mat is None:
+                continue
+            d = (3 * t[:, :, None] + np.arange(3)).reshape(len(t), -1)  # the triplets' DOFs
+            nd = d.shape[1]
+            rows.append(np.repeat(d, nd, axis=1).ravel())
+            cols.append(np.tile(d, (1, nd)).ravel())
+            vals.append(mat.ravel())
+        ref = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).toarray()
+        assert A.format == "csr" and A.has_sorted_indices and np.all(np.diff(A.indptr) >= 0)
+        assert np.array_equal(A.toarray(), ref)
+        # the pattern is that of the element block pairs (duplicates summed once): 9 entries per block pair
+        pairs = {(int(a), int(b)) for t in tri for e in t for a in e for b in e}
+        assert A.nnz == 9 * len(pairs)
+
+
+def test_block_csr_sum_equals_the_former_bsr_path_bit_for_bit():
+    from gearframe.fem.assemble import assemble_blocks, assemble_blocks_bsr
+
+    rng = np.random.default_rng(4)
+    tri, kinds = _batches(rng, rng.standard_normal)
+    for new, old in zip(assemble_blocks(tri, kinds, 120), assemble_blocks_bsr(tri, kinds, 120)):
+        assert np.array_equal(new.indptr, old.indptr) and np.array_equal(new.indices, old.indices)
+        assert np.array_equal(new.data, old.data)
