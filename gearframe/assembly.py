@@ -193,8 +193,12 @@ def _transformation(ncode: int, keep: np.ndarray, constraints: list[LinearConstr
 
 
 def assemble(n_nodes: int, contributions: list[Contribution], active: np.ndarray,
-             constraints: list[LinearConstraint]):
+             constraints: list[LinearConstraint], release: bool = False):
     """Sum contributions into sparse matrices, then eliminate the constraints.
+
+    ``release``: drop each kind of the contributions' recomputable matrices
+    (:meth:`~gearframe.elements.base.Contribution.release`) once it is summed, so that a
+    casing's stiffness batch is not held while the mass is summed and reduced.
 
     A DOF is kept when the model type keeps it (``active``), no constraint makes it
     dependent, and some element gives it stiffness or mass or a constraint depends on
@@ -253,6 +257,9 @@ def assemble(n_nodes: int, contributions: list[Contribution], active: np.ndarray
     # housing's stiffness on the codes and its two products with T are 1 GB each
     for name, (r, q, v) in pattern.items():
         A = blocks.sum([getattr(c, name) for c in blocked_c]) if blocks is not None else None
+        if release:
+            for c in contributions:
+                c.release(name)
         if r:
             P = sp.csr_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(q))), shape=(ncode, ncode))
             A = P if A is None else P + A
@@ -420,15 +427,13 @@ def build_model(source: str | Path | dict, registry: Registry | None = None, bas
     if cfg.model.dofs == "torsion":
         active[:] = False
         active[_torsion_axis(elements)::NDOF] = True
-    K, M, T, index = assemble(layout.n_nodes, contributions, active, constraints)
+    # a sweep's cache keeps the element matrices held: its next point sums them again
+    K, M, T, index = assemble(layout.n_nodes, contributions, active, constraints, release=cache is None)
     for name, A in (("stiffness", K), ("mass", M)):
         if not np.isfinite(A.data).all():  # finite batches whose sum overflows
             raise ConfigError(f"the assembled {name} matrix overflows (inf): a stiffness, mass or material value "
                               "is out of any physical range")
     C, K_cross, G_by_shaft = assemble_speed(contributions, T)
-    if cache is None:  # a sweep's cache keeps them held: its next point sums them again
-        for c in contributions:
-            c.release()  # summed: a casing's element matrices are computed again where read (energy rates)
     from .linalg import scaling_warning  # noqa: PLC0415
 
     slow = scaling_warning(K.shape[0], cfg.model.factorisation)

@@ -69,6 +69,9 @@ class Modes(Command):
             args.fmax if args.fmax is not None else min(DEFAULT_FMAX, guards.superelement_limit(model)))
         with stage(f"modes of {model.n_dofs:,} DOF", quiet=args.json):
             result = modes(model, fmax=fmax, n_modes=args.modes, solver=args.solver)
+        # kept by the result for a response's static solves, which this command makes none of: the
+        # factor (8 GB at 970k DOFs) is not held through the report, VTU and HTML
+        result.shifted_solve = None
         warn(model, n_warn)
         report = modes_report(model, result)
         if args.vtu:

@@ -138,8 +138,9 @@ class Contribution:
         mat = getattr(self, name)
         return None if mat is None else mat[start:stop]
 
-    def release(self) -> None:
-        """Drop the matrices that can be computed again (:class:`ComputedContribution`); no-op here."""
+    def release(self, name: str | None = None) -> None:
+        """Drop the matrices (``name``, or all) that can be computed again (:class:`ComputedContribution`);
+        no-op here."""
 
 
 class ComputedContribution(Contribution):
@@ -196,8 +197,9 @@ class ComputedContribution(Contribution):
             return held[start:stop]
         return self._compute(name, start, min(stop, len(self.dofs)))
 
-    def release(self) -> None:
-        self._held = {k: None for k in self._held}
+    def release(self, name: str | None = None) -> None:
+        for k in self._held if name is None else (name,):
+            self._held[k] = None
 
 
 @dataclass

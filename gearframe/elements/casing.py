@@ -542,7 +542,7 @@ class Casing(Element):
         refs = {loc: len(used) + r for r, loc in enumerate(self.connections)}
         try:
             K, M, T, index = assemble(len(used) + len(refs), self._full_contributions(), np.ones(
-                (len(used) + len(refs)) * NDOF, bool), self._full_constraints(refs, flip=True))
+                (len(used) + len(refs)) * NDOF, bool), self._full_constraints(refs, flip=True), release=True)
             recover = T[codes(self.node_of[recover_nodes], range(3))]  # physical translations from the kept DOFs
         finally:
             self.node_of[:] = -1

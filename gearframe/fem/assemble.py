@@ -89,13 +89,19 @@ class BlockPattern:
             m = nd // 3
             m5 = mat.reshape(n_el, m, 3, m, 3)
             slot = self.inv[self.bounds[c]:self.bounds[c + 1]]
+            if slot.size < self.nb // 4:  # a small batch (a shaft's): its own blocks only, not the whole pattern
+                blocks, slot = np.unique(slot, return_inverse=True)
+                pos0, cnt3 = self.pos0[blocks], self.cnt3[blocks]
+            else:
+                pos0, cnt3 = self.pos0, self.cnt3
             # an overflowing sum becomes inf here and is refused, with its cause, by the finiteness check
             with np.errstate(over="ignore", invalid="ignore"):
                 for a in range(3):
                     for b in range(3):
-                        # the block entries of one (a, b) are at distinct places: a gather, add and scatter
-                        data[self.pos0 + a * self.cnt3 + b] += np.bincount(slot, weights=m5[:, :, a, :, b].ravel(),
-                                                                           minlength=self.nb)
+                        # the batch's sum of each block entry (in element order, as np.bincount adds), added to
+                        # the sums so far; one (a, b)'s entries are at distinct places: a gather, add and scatter
+                        data[pos0 + a * cnt3 + b] += np.bincount(slot, weights=m5[:, :, a, :, b].ravel(),
+                                                                 minlength=len(pos0))
         return sp.csr_matrix((data, indices, self.indptr), shape=(self.n, self.n))
 
 
