@@ -11,7 +11,8 @@ An element is built in three phases by :func:`gearframe.assembly.build_model`:
    (:mod:`gearframe.elements.excitation`), the only thing the forced response reads.
 
 Assembly sums the batches once into sparse CSR matrices; the batches are kept so that
-analysers can compute the strain energy of any element or group in any mode.
+analysers can compute the strain energy of any element or group in any mode (a
+:class:`ComputedContribution`, a casing's, computes its matrices again where they are read).
 """
 
 from __future__ import annotations
