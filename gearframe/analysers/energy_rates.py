@@ -57,10 +57,22 @@ def strain_energies(model, shapes: np.ndarray):
         u = np.zeros(m)
         for s in range(0, n_el, batch):
             d = c.dofs[s:s + batch]
-            P = (model.T[d.ravel()] @ shapes).reshape(*d.shape, m)  # (batch, n_dof, m)
+            P = _rows(model.T, d.ravel(), shapes).reshape(*d.shape, m)  # (batch, n_dof, m)
             # two operands: a batched matmul, then a reduction (1.7× the 3-operand einsum)
             u += np.einsum("eim,eim->m", P, c.batch("stiffness", s, s + batch) @ P)
         yield c.component, c.group, u
+
+
+def _rows(T, codes: np.ndarray, shapes: np.ndarray) -> np.ndarray:
+    """(T φ)[codes] (len(codes), m) from the model DOFs those rows of T read: a sparse product
+    ravels its dense operand, which for a mode matrix (Fortran order) is a copy of all of φ per
+    batch; the rows of φ gathered are few and in C order. Each row is T's same sum."""
+    import scipy.sparse as sp  # noqa: PLC0415
+
+    Ts = T[codes]
+    cols, local = np.unique(Ts.indices, return_inverse=True)
+    Ts = sp.csr_matrix((Ts.data, local.reshape(-1).astype(Ts.indices.dtype), Ts.indptr), shape=(Ts.shape[0], len(cols)))
+    return Ts @ np.ascontiguousarray(shapes[cols])
 
 
 class EnergyRateAnalyser(Analyser):

@@ -157,7 +157,9 @@ class _CellMatrices:
             K, M = shell_matrices(xyz, self.thick[sl], self.E[sl], self.nu[sl], self.rho[sl], self.kind,
                                   drilling=self.drilling, lumped=self.lumped)
         else:
-            K, M = solid_matrices(xyz, self.E[sl], self.nu[sl], self.rho[sl], self.kind, lumped=self.lumped, only=name)
+            # checked when first computed: the node checks would cost more than the stiffness
+            K, M = solid_matrices(xyz, self.E[sl], self.nu[sl], self.rho[sl], self.kind, lumped=self.lumped, only=name,
+                                  check=False)
         return K if name == "stiffness" else M
 
 

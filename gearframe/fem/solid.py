@@ -258,7 +258,7 @@ def _isotropic(S, lam, mu):
     return K
 
 
-def _stiffness(kind, xyz, lam, mu, offset=0, incompatible=True, taylor=True):
+def _stiffness(kind, xyz, lam, mu, offset=0, incompatible=True, taylor=True, check=True):
     """Stiffness (e, 3n, 3n) [N/m] from Lamé constants λ, μ [Pa].
 
     ``incompatible`` / ``taylor`` (hexahedron only) switch off the incompatible modes or Taylor's
@@ -267,8 +267,9 @@ def _stiffness(kind, xyz, lam, mu, offset=0, incompatible=True, taylor=True):
     (p, w), _ = _rules(kind)
     N, dN = shape_functions(kind, p)
     J, det = _jacobian(dN, xyz)
-    _check_det(det, offset, kind)
-    _check_nodes(xyz, offset, kind)
+    if check:
+        _check_det(det, offset, kind)
+        _check_nodes(xyz, offset, kind)
     G = _gradients(_inv3(J, det), dN)
     wdet = w[None, :] * det
     if not (kind == "hexahedron" and incompatible):
@@ -325,7 +326,7 @@ def element_volume(xyz, kind) -> np.ndarray:
     return det @ w
 
 
-def solid_matrices(xyz, E, nu, rho, kind, lumped=False, only=None):
+def solid_matrices(xyz, E, nu, rho, kind, lumped=False, only=None, check=True):
     """Stiffness and mass matrices of a batch of solid elements.
 
     Parameters
@@ -350,6 +351,10 @@ def solid_matrices(xyz, E, nu, rho, kind, lumped=False, only=None):
         Compute that matrix alone and return None for the other (a casing's element matrices
         recomputed for its strain energies need no mass). Each element's matrices are the
         same, bit for bit, whatever the batch it is computed in.
+    check : bool, optional
+        Refuse inverted or degenerate elements (det J at the Gauss points, the nodes and the
+        mass rule's points); False only for elements already checked (matrices computed again),
+        where the node checks cost more than the stiffness.
 
     Returns
     -------
@@ -390,7 +395,7 @@ def solid_matrices(xyz, E, nu, rho, kind, lumped=False, only=None):
     for s in range(0, n_el, _CHUNK):
         sl = slice(s, s + _CHUNK)
         if K is not None:
-            K[sl] = _stiffness(kind, xyz[sl], lam[sl], mu[sl], offset=s)
+            K[sl] = _stiffness(kind, xyz[sl], lam[sl], mu[sl], offset=s, check=check)
         if M is not None:
             M[sl] = _mass(kind, xyz[sl], rho[sl], lumped)
     return K, M

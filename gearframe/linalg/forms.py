@@ -41,7 +41,9 @@ def absolute_quadratic_forms(A, phi: np.ndarray) -> np.ndarray:
     absA = abs(A) if slabs is None else None
     out = np.empty(phi.shape[1])
     for s in range(0, phi.shape[1], COLUMN_BLOCK):
-        a = np.abs(phi[:, s:s + COLUMN_BLOCK])
+        # C order: a sparse product ravels its dense operand, a copy of all of it for each slab otherwise
+        # (a mode matrix φ[:, kept] is in Fortran order)
+        a = np.abs(phi[:, s:s + COLUMN_BLOCK], order="C")
         if slabs is None:
             y = absA @ a
         else:
