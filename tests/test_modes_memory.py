@@ -196,3 +196,39 @@ def test_block_csr_sum_equals_the_former_bsr_path_bit_for_bit():
     for new, old in zip(assemble_blocks(tri, kinds, 120), assemble_blocks_bsr(tri, kinds, 120)):
         assert np.array_equal(new.indptr, old.indptr) and np.array_equal(new.indices, old.indices)
         assert np.array_equal(new.data, old.data)
+
+
+def test_strain_energies_gather_the_same_rows_as_expanding_every_code(tmp_path):
+    """Each batch's rows of T φ taken from the rows of φ it reads equal, bit for bit, the rows of
+    the whole T φ (the former path), on a gearbox whose bearings tie shafts to the casing by
+    averaging couplings (rows of T mixing many DOFs) and on the Fortran-order φ of the modes."""
+    import copy
+
+    from gearframe.analysers.energy_rates import strain_energies
+
+    cad = Path(__file__).resolve().parents[1] / "examples" / "cad_casing" / "gearbox.yaml"
+    import yaml
+
+    raw = yaml.safe_load(cad.read_text())
+    raw.pop("studies")
+    raw["components"]["casing"]["mesh"] = str(TET10)
+    model = gf.build_model(copy.deepcopy(raw))
+    r = gf.modes(model, n_modes=10)
+    assert r.shapes.flags["F_CONTIGUOUS"] and not r.shapes.flags["C_CONTIGUOUS"]
+    from gearframe.analysers.energy_rates import BATCH_BYTES
+
+    full = model.T @ r.shapes
+    got = list(strain_energies(model, r.shapes))
+    ref = []
+    for c in model.contributions:
+        if c.stiffness is None:
+            continue
+        K, u = c.stiffness, np.zeros(r.n_modes)
+        batch = max(1, BATCH_BYTES // (8 * c.dofs.shape[1] * r.n_modes))
+        for s in range(0, len(c.dofs), batch):
+            P = full[c.dofs[s:s + batch]]
+            u += np.einsum("eim,eim->m", P, K[s:s + batch] @ P)
+        ref.append(u)
+    assert len(got) == len(ref) > 10
+    for (_, _, u), v in zip(got, ref):
+        assert np.array_equal(u, v)
