@@ -232,3 +232,22 @@ def test_strain_energies_gather_the_same_rows_as_expanding_every_code(tmp_path):
     assert len(got) == len(ref) > 10
     for (_, _, u), v in zip(got, ref):
         assert np.array_equal(u, v)
+
+
+def test_gearframe_modes_frees_the_factor_after_the_modes(tmp_path, monkeypatch, capsys):
+    """The command makes no static solve: the factor of K − σM (PARDISO's lives outside Python and is
+    freed by release() only) is released once the modes are found, before the report."""
+    import json
+
+    import yaml
+
+    from gearframe.cli import main
+    from gearframe.linalg.base import Factor
+
+    released = []
+    monkeypatch.setattr(Factor, "release", lambda self: released.append(self.n))
+    cfg = tmp_path / "casing.yaml"
+    cfg.write_text(yaml.safe_dump(_casing_models(tmp_path)[1]))
+    assert main(["modes", str(cfg), "--modes", "8", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert released == [doc["dofs"]] and doc["dofs"] > 120  # one factor (not the dense path), released

@@ -36,6 +36,7 @@ class Modes(Command):
 
     def run(self, args) -> int:
         from .. import build_model, modes  # noqa: PLC0415 - the registry imports this module
+        from ..linalg.base import Factor  # noqa: PLC0415
         from ..serialise import modes_report, print_modes_table  # noqa: PLC0415
 
         check_solver(args.solver, "modal", "--solver")
@@ -70,8 +71,12 @@ class Modes(Command):
         with stage(f"modes of {model.n_dofs:,} DOF", quiet=args.json):
             result = modes(model, fmax=fmax, n_modes=args.modes, solver=args.solver)
         # kept by the result for a response's static solves, which this command makes none of: the
-        # factor (8 GB at 970k DOFs) is not held through the report, VTU and HTML
-        result.shifted_solve = None
+        # factor (8 GB at 970k DOFs) is not held through the report, VTU and HTML. PARDISO's lives
+        # outside Python and is freed by release() only, not when the Factor is collected
+        factor, result.shifted_solve = result.shifted_solve, None
+        if isinstance(factor, Factor):
+            factor.release()
+        del factor
         warn(model, n_warn)
         report = modes_report(model, result)
         if args.vtu:
