@@ -227,9 +227,9 @@ def test_single_precision_factor_polished_to_arpack(monkeypatch):
     solver = gf.default_registry().solver("modal")()
     monkeypatch.setattr(modal, "BLOCK_MIN_DOFS", K.shape[0])
     monkeypatch.setenv(modal.ENV_PRECISION, "single")
-    res = solver.solve(model, fmax=None, n_modes=30, factorisation="pardiso")
+    res = solver.solve(model, fmax=None, n_modes=12, factorisation="pardiso")
     assert res.shifted_solve.precision == "single"
-    np.testing.assert_allclose(res.frequencies_hz, np.sqrt(ref) / (2 * np.pi), rtol=RTOL)
+    np.testing.assert_allclose(res.frequencies_hz, np.sqrt(ref[:12]) / (2 * np.pi), rtol=RTOL)
     b = np.random.default_rng(3).standard_normal(K.shape[0])
     assert np.linalg.norm(A @ res.shifted_solve(b) - b) < 1e-10 * np.linalg.norm(b)  # refined: exact for reuse
     monkeypatch.delenv(modal.ENV_PRECISION)

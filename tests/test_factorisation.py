@@ -190,3 +190,20 @@ def test_auto_precision_plans_single_where_double_would_not_fit(monkeypatch):
     monkeypatch.setattr(guards, "available_memory", lambda: int(0.5 * single_need / guards.FACTOR_SHARE))
     with pytest.raises(ConfigError, match="PARDISO factor"):
         factorise(A, "pardiso", precision="auto")
+
+
+def test_a_factor_frees_its_back_end_once_when_released_or_collected():
+    """Factor.release() frees the back-end's memory once (a second call does nothing), and a factor
+    nobody holds any more frees it too (PARDISO's lives in MKL: 0.7 GB at 151k DOF stayed otherwise)."""
+    import gc
+
+    from gearframe.linalg.base import Factor
+
+    freed = []
+    f = Factor(lambda b: b, "stub", 3, release=lambda: freed.append(1))
+    f.release()
+    f.release()
+    assert freed == [1]
+    Factor(lambda b: b, "stub", 3, release=lambda: freed.append(2))  # dropped at once
+    gc.collect()
+    assert freed == [1, 2]

@@ -86,9 +86,18 @@ class Factor:
     __call__ = solve
 
     def release(self) -> None:
-        """Free the back-end's memory now (otherwise when the factor is collected)."""
-        if self._release is not None:
-            self._release()
+        """Free the back-end's memory now (otherwise when the factor is collected); once only."""
+        release, self._release = self._release, None
+        if release is not None:
+            release()
+
+    def __del__(self):
+        # PARDISO's factor lives in MKL, outside Python: without this every factor of a sweep or a
+        # Craig–Bampton reduction stayed until the process ended (0.7 GB at 151k DOF)
+        try:
+            self.release()
+        except Exception:  # noqa: BLE001, S110 - at interpreter exit the back-end may be gone already
+            pass
 
 
 class LinearSolver(ABC):
