@@ -236,7 +236,7 @@ def test_strain_energies_gather_the_same_rows_as_expanding_every_code(tmp_path):
 
 def test_gearframe_modes_frees_the_factor_after_the_modes(tmp_path, monkeypatch, capsys):
     """The command makes no static solve: the factor of K − σM (PARDISO's lives outside Python and is
-    freed by release() only) is released once the modes are found, before the report."""
+    freed when collected at the latest) is released explicitly once the modes are found, before the report."""
     import json
 
     import yaml

@@ -71,8 +71,8 @@ class Modes(Command):
         with stage(f"modes of {model.n_dofs:,} DOF", quiet=args.json):
             result = modes(model, fmax=fmax, n_modes=args.modes, solver=args.solver)
         # kept by the result for a response's static solves, which this command makes none of: the
-        # factor (8 GB at 970k DOFs) is not held through the report, VTU and HTML. PARDISO's lives
-        # outside Python and is freed by release() only, not when the Factor is collected
+        # factor (8 GB at 970k DOFs) is not held through the report, VTU and HTML: released now, not
+        # whenever the Factor happens to be collected
         factor, result.shifted_solve = result.shifted_solve, None
         if isinstance(factor, Factor):
             factor.release()

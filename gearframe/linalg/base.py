@@ -87,7 +87,10 @@ class Factor:
 
     def release(self) -> None:
         """Free the back-end's memory now (otherwise when the factor is collected); once only."""
-        release, self._release = self._release, None
+        self._free()
+
+    def _free(self) -> None:
+        release, self._release = getattr(self, "_release", None), None
         if release is not None:
             release()
 
@@ -95,7 +98,7 @@ class Factor:
         # PARDISO's factor lives in MKL, outside Python: without this every factor of a sweep or a
         # Craig–Bampton reduction stayed until the process ended (0.7 GB at 151k DOF)
         try:
-            self.release()
+            self._free()
         except Exception:  # noqa: BLE001, S110 - at interpreter exit the back-end may be gone already
             pass
 
