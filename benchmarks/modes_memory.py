@@ -76,13 +76,14 @@ def main(argv: list[str]) -> None:
                 out = f(*a, **k)
             finally:
                 enter(after)
-            if attr == "factorise":
-                extra["factor"] = {"name": out.name, **{k: (round(v, 2) if isinstance(v, float) else v)
-                                                        for k, v in getattr(out, "stats", {}).items()}}
+            if attr == "factorise":  # its stats dict (not the factor: the command releases that) is read at the end
+                extra["factor"] = {"name": out.name, "precision": getattr(out, "precision", "double")}
+                factor_stats.append(getattr(out, "stats", {}))
                 extra["eigensolver"] = modal.resolve_eigensolver(None, out.n)
             return out
         setattr(mod, attr, g)
 
+    factor_stats: list[dict] = []
     wrap(gf, "build_model", "build (assembly)", "modal set-up")
     wrap(modal, "factorise", "factorisation", "eigensolver")
     wrap(modal, "modal_result", "mode post-processing", "between")
@@ -92,6 +93,12 @@ def main(argv: list[str]) -> None:
     with contextlib.redirect_stdout(out):
         rc = cli_main(["modes", *argv, "--json"])
     enter("end")
+
+    def rounded(v):
+        return {k: rounded(x) for k, x in v.items()} if isinstance(v, dict) else round(v, 2) if isinstance(v, float) else v
+
+    for stats in factor_stats[-1:]:  # PARDISO's own figures, the solves and the polish (modal.eigenpairs)
+        extra["factor"].update(rounded(stats))
     n_dofs = json.loads(out.getvalue()).get("dofs") if rc == 0 else None
     if save:
         with open(save, "w", encoding="utf-8") as fh:
