@@ -188,8 +188,42 @@ def test_block_csr_sum_equals_the_coo_sum_exactly():
         assert A.nnz == 9 * len(pairs)
 
 
+
+def assemble_blocks_bsr(triplets, batches, n: int):
+    """The former BSR → CSR path of gearframe.fem.assemble.assemble_blocks, kept here as its reference."""
+    import scipy.sparse as sp
+
+    nt = n // 3
+    keys = []
+    for t in triplets:
+        t = t.astype(np.int64, copy=False)
+        keys.append((t[:, :, None] * nt + t[:, None, :]).ravel())
+    uniq, inv = np.unique(np.concatenate(keys), return_inverse=True)
+    bounds = np.cumsum([0] + [k.size for k in keys])
+    brow, bcol = np.divmod(uniq, nt)
+    indptr = np.zeros(nt + 1, np.int64)
+    np.cumsum(np.bincount(brow, minlength=nt), out=indptr[1:])
+    out = []
+    for mats in batches:
+        data = np.zeros((len(uniq), 3, 3))
+        for c, mat in enumerate(mats):
+            if mat is None:
+                continue
+            n_el, nd, _ = mat.shape
+            m = nd // 3
+            m5 = mat.reshape(n_el, m, 3, m, 3)
+            slot = inv[bounds[c]:bounds[c + 1]]
+            # an overflowing sum becomes inf here and is refused, with its cause, by the finiteness check
+            with np.errstate(over="ignore", invalid="ignore"):
+                for a in range(3):
+                    for b in range(3):
+                        data[:, a, b] += np.bincount(slot, weights=m5[:, :, a, :, b].ravel(), minlength=len(uniq))
+        out.append(sp.bsr_matrix((data, bcol, indptr), shape=(n, n)).tocsr())
+    return out
+
+
 def test_block_csr_sum_equals_the_former_bsr_path_bit_for_bit():
-    from gearframe.fem.assemble import assemble_blocks, assemble_blocks_bsr
+    from gearframe.fem.assemble import assemble_blocks
 
     rng = np.random.default_rng(4)
     tri, kinds = _batches(rng, rng.standard_normal)

@@ -123,36 +123,3 @@ def assemble_blocks(triplets: list[np.ndarray], batches: list[list[np.ndarray | 
     """
     pattern = BlockPattern(triplets, n)
     return [pattern.sum(mats) for mats in batches]
-
-
-def assemble_blocks_bsr(triplets: list[np.ndarray], batches: list[list[np.ndarray | None]], n: int) -> list[sp.csr_matrix]:
-    """The former BSR → CSR path of :func:`assemble_blocks` (the reference of its tests)."""
-    import scipy.sparse as sp  # noqa: PLC0415
-
-    nt = n // 3
-    keys = []
-    for t in triplets:
-        t = t.astype(np.int64, copy=False)
-        keys.append((t[:, :, None] * nt + t[:, None, :]).ravel())
-    uniq, inv = np.unique(np.concatenate(keys), return_inverse=True)
-    bounds = np.cumsum([0] + [k.size for k in keys])
-    brow, bcol = np.divmod(uniq, nt)
-    indptr = np.zeros(nt + 1, np.int64)
-    np.cumsum(np.bincount(brow, minlength=nt), out=indptr[1:])
-    out = []
-    for mats in batches:
-        data = np.zeros((len(uniq), 3, 3))
-        for c, mat in enumerate(mats):
-            if mat is None:
-                continue
-            n_el, nd, _ = mat.shape
-            m = nd // 3
-            m5 = mat.reshape(n_el, m, 3, m, 3)
-            slot = inv[bounds[c]:bounds[c + 1]]
-            # an overflowing sum becomes inf here and is refused, with its cause, by the finiteness check
-            with np.errstate(over="ignore", invalid="ignore"):
-                for a in range(3):
-                    for b in range(3):
-                        data[:, a, b] += np.bincount(slot, weights=m5[:, :, a, :, b].ravel(), minlength=len(uniq))
-        out.append(sp.bsr_matrix((data, bcol, indptr), shape=(n, n)).tocsr())
-    return out
