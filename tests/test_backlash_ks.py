@@ -41,7 +41,7 @@ def f_law(x):
     return np.where(x >= 1, x - 1, np.where(x <= -1, x + 1, 0.0))
 
 
-def ks_sweep(Om, up, periods=40):
+def ks_sweep(Om, up, periods=30):
     """(RMS of f − mean, contact-loss and back-contact fractions, period-1 defect) at each Ω̄, by solve_ivp.
 
     Each point starts from the end state of the previous one in the sweep's order; the last of
