@@ -234,8 +234,9 @@ def one_tet10(mesh: Path, method: str, n_modes: int) -> dict:
     t2, c2 = time.perf_counter(), time.process_time()
     f = result.frequencies_hz
     made = factor.get("out")
-    stats = {k: (round(v, 2) if isinstance(v, float) else v) for k, v in getattr(made, "stats", {}).items()}
-    eigen = {k: (round(v, 2) if isinstance(v, float) else v) for k, v in getattr(made, "eigen_info", {}).items()}
+    stats = {k: (round(v, 2) if isinstance(v, float) else v) for k, v in getattr(made, "stats", {}).items()
+             if k != "eigen"}
+    eigen = {k: (round(v, 2) if isinstance(v, float) else v) for k, v in getattr(made, "stats", {}).get("eigen", {}).items()}
     return {"factorisation": method, "eigensolver": modal.resolve_eigensolver(None, model.n_dofs),
             "precision": getattr(made, "precision", "double"), "dofs": int(model.n_dofs),
             "assembly_seconds": round(t1 - t0, 2), "modal_seconds": round(t2 - t1, 2),

@@ -165,9 +165,7 @@ def _polish(Phi, lam, K, M, solve_block, sigma: float, calls: dict, tol: float =
         d = np.sqrt(np.maximum(np.diag(Mp)[w:], 0.0))
         scale = np.where(d > 0, 1.0 / np.where(d > 0, d, 1.0), 0.0)
         S = np.r_[np.ones(w), scale]
-        Kp[:w, :w] = 0.5 * (Kp[:w, :w] + Kp[:w, :w].T)
-        Mp[:w, :w] = 0.5 * (Mp[:w, :w] + Mp[:w, :w].T)
-        Kp[w:, :w], Mp[w:, :w] = Kp[:w, w:].T, Mp[:w, w:].T
+        Kp[w:, :w], Mp[w:, :w] = Kp[:w, w:].T, Mp[:w, w:].T  # then symmetrised whole, below
         Kp = S[:, None] * (0.5 * (Kp + Kp.T)) * S
         Mp = S[:, None] * (0.5 * (Mp + Mp.T)) * S
         # Rayleigh–Ritz on a basis that may be nearly dependent (a correction inside span Φ):

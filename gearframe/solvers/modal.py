@@ -165,8 +165,7 @@ class LanczosModalSolver(base.ModalSolver):
             # M V kept beside the basis where it fits (8 % less CPU), else n × basis less memory
             out = block_eigsh(inexact or solve, K, M, n_modes=None if lam_max is not None else k, lam_max=lam_max,
                               sigma=SHIFT, exact=inexact is None, keep_mv=block_fits(n, k, keep_mv=True))
-            solve.eigen_info = out.info  # the solves, restarts and polish steps (benchmarks/modes_memory.py)
-            if isinstance(getattr(solve, "stats", None), dict):
+            if isinstance(getattr(solve, "stats", None), dict):  # the solves, restarts and polish (benchmarks/)
                 solve.stats["eigen"] = out.info
             return out.eigenvalues, out.vectors, solve
         # a seeded random start: a symmetric one (all ones) is orthogonal to every
